@@ -1,0 +1,149 @@
+"""Plain component dataclasses: CPU data and resource keys only, never GL objects.
+
+Passes resolve the keys through the resource manager each frame (a dict look-up), so a
+reloaded program or texture shows up at once and components stay serialisable.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from engine import math3d
+
+
+def _vec3(values: Any = (0.0, 0.0, 0.0)) -> np.ndarray:
+    return np.array(values, dtype=np.float32).reshape(3)
+
+
+def _identity() -> np.ndarray:
+    return np.identity(4, dtype=np.float32)
+
+
+@dataclass
+class Name:
+    """A human-readable entity name, unique within a scene file."""
+
+    value: str
+
+
+@dataclass
+class Transform:
+    """Position, Euler rotation in degrees (X, then Y, then Z) and scale."""
+
+    position: np.ndarray = field(default_factory=_vec3)
+    rotation: np.ndarray = field(default_factory=_vec3)
+    scale: np.ndarray = field(default_factory=lambda: _vec3((1.0, 1.0, 1.0)))
+
+    def __post_init__(self) -> None:
+        self.position = _vec3(self.position)
+        self.rotation = _vec3(self.rotation)
+        self.scale = _vec3(self.scale)
+
+    def matrix(self) -> np.ndarray:
+        """Model matrix: scale, then rotate, then translate."""
+        return (
+            math3d.translation(self.position)
+            @ math3d.rotation_xyz(self.rotation)
+            @ math3d.scale(self.scale)
+        ).astype(np.float32)
+
+
+@dataclass
+class Mesh:
+    """Which geometry to draw: a builder kind, an optional source file and its parameters.
+
+    ``kind`` is one of the resource manager's mesh builders (``quad``, ``heightmap``,
+    ``sphere``, ``cube``); the GPU buffers live in the resource manager under :meth:`key`.
+    """
+
+    kind: str
+    source: str | None = None
+    params: dict[str, float] = field(default_factory=dict)
+
+    def key(self) -> str:
+        parts = [self.kind, self.source or ""]
+        parts += [f"{k}={self.params[k]!r}" for k in sorted(self.params)]
+        return "|".join(parts)
+
+
+@dataclass
+class Material:
+    """How to shade a mesh: program name, textures by sampler name, uniforms and GL state.
+
+    ``textures`` maps a sampler uniform to a 2D texture path, ``cubemaps`` maps a sampler
+    uniform to a cube-map folder; both are relative to the asset roots.
+    """
+
+    program: str
+    textures: dict[str, str] = field(default_factory=dict)
+    cubemaps: dict[str, str] = field(default_factory=dict)
+    uniforms: dict[str, Any] = field(default_factory=dict)
+    blend: bool = False
+    depth_write: bool = True
+    texture_matrix: np.ndarray = field(default_factory=_identity)
+
+
+@dataclass
+class Camera:
+    """A perspective camera; yaw turns about +Y, pitch about +X, (0, 0) looks down -Z."""
+
+    position: np.ndarray = field(default_factory=_vec3)
+    yaw: float = 0.0
+    pitch: float = 0.0
+    fov: float = 45.0
+    near: float = 1.0
+    far: float = 15000.0
+    active: bool = True
+
+    def __post_init__(self) -> None:
+        self.position = _vec3(self.position)
+
+    def view(self) -> np.ndarray:
+        return math3d.view_matrix(self.position, self.yaw, self.pitch)
+
+    def projection(self, aspect: float) -> np.ndarray:
+        return math3d.perspective(self.fov, aspect, self.near, self.far)
+
+
+@dataclass
+class Light:
+    """A point light whose contribution falls to zero at ``radius``."""
+
+    position: np.ndarray = field(default_factory=_vec3)
+    colour: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    radius: float = 1000.0
+
+    def __post_init__(self) -> None:
+        self.position = _vec3(self.position)
+        self.colour = tuple(float(c) for c in self.colour)  # type: ignore[assignment]
+
+
+@dataclass
+class Skybox:
+    """The background: a cube-map folder holding ``px nx py ny pz nz`` images.
+
+    ``rotation`` turns the sky about +Y in degrees (to line a pack's sun up with a scene).
+    """
+
+    cubemap: str
+    rotation: float = 0.0
+
+
+@dataclass
+class Terrain:
+    """Marks a mesh the lit terrain pass draws (per-pixel lighting with a bump map)."""
+
+
+@dataclass
+class Water:
+    """Marks a reflective, translucent surface; its texture flows through a texture matrix.
+
+    The texture matrix scales coordinates by ``repeat`` and rotates them by
+    ``flow_degrees_per_second`` times the scene time.
+    """
+
+    repeat: float = 10.0
+    flow_degrees_per_second: float = 1.0

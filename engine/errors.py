@@ -1,0 +1,27 @@
+"""The engine's exception types: each message names the file or entity and what is wrong."""
+
+from __future__ import annotations
+
+
+class TarnError(Exception):
+    """Base of every error the engine raises on purpose."""
+
+
+class ResourceError(TarnError):
+    """A resource file is missing, unreadable or has the wrong shape."""
+
+
+class ShaderError(ResourceError):
+    """A shader failed to compile or link; ``locations`` are ``(file, line)`` pairs."""
+
+    def __init__(self, message: str, locations: list[tuple[str, int]] | None = None) -> None:
+        super().__init__(message)
+        self.locations = locations or []
+
+
+class PipelineError(TarnError):
+    """The render-pass order is invalid: unknown name, duplicate or cycle."""
+
+
+class SceneError(TarnError):
+    """A scene document is malformed; the message names the entity and the field."""

@@ -1,0 +1,1 @@
+"""Rendering: the frame context, the pass contract, the ordered pipeline, targets."""

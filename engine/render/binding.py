@@ -1,0 +1,120 @@
+"""Write frame, light and material state into a program: shared by every pass."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import moderngl
+import numpy as np
+
+from engine.components import Light, Material, Mesh
+from engine.math3d import gl_bytes
+from engine.render.frame import Frame
+
+MAX_LIGHTS = 8
+
+
+def set_uniform(program: moderngl.Program, name: str, value: Any) -> None:
+    """Set ``name`` if the program uses it; drivers drop unused uniforms, so absence is fine."""
+    member = program.get(name, None)
+    if member is None:
+        return
+    if isinstance(value, np.ndarray):
+        if value.shape in ((4, 4), (3, 3)):
+            member.write(gl_bytes(value))
+        else:
+            member.value = tuple(float(v) for v in value.reshape(-1))
+    elif isinstance(value, (list, tuple)):
+        member.value = tuple(float(v) for v in value)
+    else:
+        member.value = value
+
+
+def apply_frame(program: moderngl.Program, frame: Frame) -> None:
+    set_uniform(program, "u_view", frame.view)
+    set_uniform(program, "u_projection", frame.projection)
+    set_uniform(program, "u_camera_pos", frame.camera_position)
+    set_uniform(program, "u_time", float(frame.time))
+    set_uniform(program, "u_viewport", frame.viewport)
+
+
+def apply_lights(program: moderngl.Program, lights: list[Light]) -> None:
+    """Fill the ``u_light_*`` arrays; the shaders loop over ``u_light_count`` of them."""
+    lights = lights[:MAX_LIGHTS]
+    if "u_light_count" not in program:
+        return
+    program["u_light_count"].value = len(lights)
+    if not lights:
+        return
+    positions = np.zeros((MAX_LIGHTS, 3), np.float32)
+    colours = np.zeros((MAX_LIGHTS, 4), np.float32)
+    radii = np.ones(MAX_LIGHTS, np.float32)
+    for i, light in enumerate(lights):
+        positions[i] = light.position
+        colours[i] = light.colour
+        radii[i] = light.radius
+    for name, array in (
+        ("u_light_pos", positions),
+        ("u_light_colour", colours),
+        ("u_light_radius", radii),
+    ):
+        member = program.get(name, None)
+        if member is not None:
+            member.write(array[: member.array_length].tobytes())
+
+
+def apply_material(
+    program: moderngl.Program, material: Material, frame: Frame, first_unit: int = 0
+) -> int:
+    """Bind the material's textures and set its uniforms; return the next free unit."""
+    unit = first_unit
+    for sampler, name in material.textures.items():
+        if sampler in program:
+            frame.resources.texture(name).use(unit)
+            program[sampler].value = unit
+            unit += 1
+    for sampler, name in material.cubemaps.items():
+        if sampler in program:
+            frame.resources.cubemap(name).use(unit)
+            program[sampler].value = unit
+            unit += 1
+    for name, value in material.uniforms.items():
+        set_uniform(program, name, value)
+    set_uniform(program, "u_texture_matrix", material.texture_matrix)
+    return unit
+
+
+def apply_gl_state(frame: Frame, material: Material) -> None:
+    """Blending and depth writes as the material asks; depth test always on."""
+    ctx = frame.ctx
+    ctx.enable(moderngl.DEPTH_TEST)
+    if material.blend:
+        ctx.enable(moderngl.BLEND)
+        ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+    else:
+        ctx.disable(moderngl.BLEND)
+    frame.target.depth_mask = material.depth_write
+
+
+def scene_lights(frame: Frame) -> list[Light]:
+    return [light for _, light in frame.world.query_one(Light)]
+
+
+def draw_mesh(
+    frame: Frame,
+    model: np.ndarray,
+    mesh: Mesh,
+    material: Material,
+    lights: list[Light],
+) -> None:
+    """Draw one mesh entity with its material: the common body of the lit passes."""
+    resources = frame.resources
+    program = resources.program(material.program)
+    apply_frame(program, frame)
+    apply_lights(program, lights)
+    set_uniform(program, "u_model", model)
+    set_uniform(program, "u_normal_matrix", np.linalg.inv(model[:3, :3]).T.astype(np.float32))
+    apply_material(program, material, frame)
+    apply_gl_state(frame, material)
+    vao = resources.vertex_array(mesh, material.program)
+    vao.render(resources.mesh(mesh).mode)

@@ -1,0 +1,42 @@
+"""The render-pass contract: a name, ordering constraints, a query, setup/render/release."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import moderngl
+
+from engine.render.frame import Frame
+from engine.resources.manager import ResourceManager
+
+
+class RenderPass:
+    """One step of the frame. Subclasses set ``name`` and override :meth:`render`.
+
+    ``after`` / ``before`` name passes this one must follow or precede when both are in
+    the pipeline; ``query`` lists the component types it consumes; ``programs`` the shader
+    programs it needs, compiled at :meth:`setup` so a broken shader fails at start-up.
+    """
+
+    name: ClassVar[str] = ""
+    after: ClassVar[tuple[str, ...]] = ()
+    before: ClassVar[tuple[str, ...]] = ()
+    query: ClassVar[tuple[type, ...]] = ()
+    programs: ClassVar[tuple[str, ...]] = ()
+
+    def __init__(self) -> None:
+        self.enabled = True
+        self.ctx: moderngl.Context | None = None
+        self.resources: ResourceManager | None = None
+
+    def setup(self, ctx: moderngl.Context, resources: ResourceManager) -> None:
+        self.ctx = ctx
+        self.resources = resources
+        for program in self.programs:
+            resources.program(program)
+
+    def render(self, frame: Frame) -> None:
+        raise NotImplementedError
+
+    def release(self) -> None:
+        """Release GL objects the pass made itself; shared resources belong to the manager."""

@@ -1,0 +1,1 @@
+"""The built-in passes, registered through the ``tarn.render_passes`` entry points."""

@@ -1,0 +1,44 @@
+"""Draw a world through a pipeline into a framebuffer: the render half of the frame loop."""
+
+from __future__ import annotations
+
+import moderngl
+
+from engine.errors import TarnError
+from engine.render.frame import Frame, build_frame
+from engine.render.pipeline import Pipeline
+from engine.resources.manager import ResourceManager
+from engine.world import World
+
+
+class Renderer:
+    """Owns the pipeline's life cycle on one context; the resource manager is shared."""
+
+    def __init__(
+        self, ctx: moderngl.Context, resources: ResourceManager, pipeline: Pipeline
+    ) -> None:
+        self.ctx = ctx
+        self.resources = resources
+        self.pipeline = pipeline
+        pipeline.setup(ctx, resources)
+
+    def draw(
+        self,
+        world: World,
+        target: moderngl.Framebuffer,
+        viewport: tuple[int, int],
+        time: float,
+    ) -> Frame:
+        """Clear ``target`` and run every enabled pass into it."""
+        if viewport[0] <= 0 or viewport[1] <= 0:
+            raise TarnError(f"viewport must be positive, got {viewport[0]}x{viewport[1]}")
+        target.use()
+        target.viewport = (0, 0, *viewport)
+        target.depth_mask = True
+        target.clear(0.0, 0.0, 0.0, 1.0, depth=1.0)
+        frame = build_frame(world, self.ctx, self.resources, target, viewport, time)
+        self.pipeline.render(frame)
+        return frame
+
+    def release(self) -> None:
+        self.pipeline.release()

@@ -1,0 +1,1 @@
+"""Resource loading: finding files, decoding images, building meshes, compiling GLSL."""

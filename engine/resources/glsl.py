@@ -1,0 +1,131 @@
+"""GLSL preprocessing: ``#include`` resolution, the files a program depends on, and the
+mapping from a driver's log lines back to ``file:line`` in the file a person edited.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from engine.errors import ShaderError
+
+_INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*(//.*)?$')
+_INCLUDE_ANY = re.compile(r"^\s*#\s*include\b")
+
+# Driver log formats: Mesa "0:12(3): error: ...", NVIDIA "0(12) : error C0000: ...",
+# AMD / Intel / ANGLE "ERROR: 0:12: ...".
+_LOG_PATTERNS = (
+    re.compile(r"^\s*(?P<src>\d+):(?P<line>\d+)\((?P<col>\d+)\):\s*(?P<msg>.*)$"),
+    re.compile(r"^\s*(?P<src>\d+)\((?P<line>\d+)\)\s*:\s*(?P<msg>.*)$"),
+    re.compile(r"^\s*(?:ERROR|WARNING):\s*(?P<src>\d+):(?P<line>\d+):\s*(?P<msg>.*)$"),
+)
+
+
+@dataclass
+class ShaderSource:
+    """Preprocessed text plus, for each of its lines, the file and line it came from."""
+
+    text: str
+    origins: list[tuple[Path, int]] = field(default_factory=list)
+    files: list[Path] = field(default_factory=list)
+
+    def origin(self, line: int) -> tuple[Path, int]:
+        """Map a 1-based line of :attr:`text` to ``(file, line)``."""
+        if 1 <= line <= len(self.origins):
+            return self.origins[line - 1]
+        return (self.files[0], line) if self.files else (Path("?"), line)
+
+
+def preprocess(path: Path, include_roots: Sequence[Path]) -> ShaderSource:
+    """Inline every ``#include "x.glsl"``; each file is included once (like pragma once).
+
+    Includes resolve relative to the including file first, then to each root in turn.
+    """
+    out = ShaderSource(text="")
+    lines: list[str] = []
+    _expand(Path(path), [Path(r) for r in include_roots], lines, out, stack=[], seen=set())
+    out.text = "\n".join(lines) + "\n"
+    return out
+
+
+def _read(path: Path, included_from: tuple[Path, int] | None) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError as exc:
+        where = f"{included_from[0]}:{included_from[1]}: " if included_from else ""
+        raise ShaderError(f"{where}shader file {path} not found") from exc
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ShaderError(f"{path}: cannot read shader source ({exc})") from exc
+
+
+def _expand(
+    path: Path,
+    roots: list[Path],
+    lines: list[str],
+    out: ShaderSource,
+    stack: list[Path],
+    seen: set[Path],
+    included_from: tuple[Path, int] | None = None,
+) -> None:
+    resolved = path.resolve()
+    if resolved in stack:
+        chain = " -> ".join(str(p) for p in [*stack, resolved])
+        where = f"{included_from[0]}:{included_from[1]}: " if included_from else ""
+        raise ShaderError(f"{where}include cycle: {chain}", [(str(resolved), 0)])
+    if resolved in seen:
+        return
+    seen.add(resolved)
+    out.files.append(resolved)
+    text = _read(resolved, included_from)
+    stack.append(resolved)
+    for number, line in enumerate(text.splitlines(), start=1):
+        match = _INCLUDE.match(line)
+        if match:
+            target = _find_include(match.group(1), resolved, roots, number)
+            _expand(target, roots, lines, out, stack, seen, (resolved, number))
+            continue
+        if _INCLUDE_ANY.match(line):
+            raise ShaderError(
+                f'{resolved}:{number}: malformed #include, expected #include "file.glsl"',
+                [(str(resolved), number)],
+            )
+        lines.append(line)
+        out.origins.append((resolved, number))
+    stack.pop()
+
+
+def _find_include(name: str, including: Path, roots: list[Path], line: int) -> Path:
+    candidates = [including.parent / name] + [root / name for root in roots]
+    for candidate in candidates:
+        if candidate.is_file():
+            return candidate
+    searched = ", ".join(str(c.parent) for c in candidates)
+    raise ShaderError(
+        f'{including}:{line}: #include "{name}" not found; searched: {searched}',
+        [(str(including), line)],
+    )
+
+
+def map_log(log: str, source: ShaderSource) -> tuple[str, list[tuple[str, int]]]:
+    """Rewrite a driver's compile log so each message starts with ``file:line:``."""
+    messages: list[str] = []
+    locations: list[tuple[str, int]] = []
+    for raw in log.splitlines():
+        raw = raw.strip()
+        if not raw:
+            continue
+        for pattern in _LOG_PATTERNS:
+            match = pattern.match(raw)
+            if match:
+                file, line = source.origin(int(match.group("line")))
+                messages.append(f"{file}:{line}: {match.group('msg').strip()}")
+                locations.append((str(file), line))
+                break
+        else:
+            messages.append(raw)
+    if not locations and source.files:
+        messages = [f"{source.files[0]}: {m}" for m in messages] or [f"{source.files[0]}: error"]
+        locations.append((str(source.files[0]), 0))
+    return "\n".join(messages), locations

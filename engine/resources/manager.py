@@ -1,0 +1,362 @@
+"""The resource manager: one per GL context, caching by key, owning every GL object it made.
+
+Passes ask for resources by key every frame (a dict look-up), so whatever the manager
+swaps in (a reloaded program or texture) is what the next frame draws with.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import moderngl
+import numpy as np
+
+from engine.components import Mesh
+from engine.errors import ResourceError, ShaderError
+from engine.math3d import CUBE_FACE_NAMES
+from engine.resources import glsl, images, meshes
+from engine.resources.finder import AssetFinder
+
+log = logging.getLogger(__name__)
+
+GL_TEXTURE_CUBE_MAP_SEAMLESS = 0x884F
+SHADER_STAGES: tuple[tuple[str, str], ...] = (
+    ("vertex_shader", ".vert"),
+    ("geometry_shader", ".geom"),
+    ("fragment_shader", ".frag"),
+)
+_STAGE_HEADER = re.compile(r"^(vertex_shader|geometry_shader|fragment_shader)\s*$")
+
+
+@dataclass
+class GpuMesh:
+    """Uploaded geometry; vertex arrays are made per program and dropped when it changes."""
+
+    vbo: moderngl.Buffer
+    ibo: moderngl.Buffer | None
+    vertex_count: int
+    index_count: int
+    mode: int
+    data: meshes.MeshData
+    vertex_arrays: dict[str, moderngl.VertexArray] = field(default_factory=dict)
+
+
+@dataclass
+class ProgramEntry:
+    program: moderngl.Program
+    files: list[Path]
+    generation: int = 0
+
+
+@dataclass
+class TextureEntry:
+    texture: moderngl.Texture | moderngl.TextureCube
+    files: list[Path]
+    nbytes: int
+
+
+class ResourceManager:
+    """Load, cache, reload and release textures, cube maps, meshes and shader programs."""
+
+    def __init__(
+        self,
+        ctx: moderngl.Context,
+        assets: AssetFinder,
+        shader_roots: Sequence[str | Path],
+    ) -> None:
+        self.ctx = ctx
+        self.assets = assets
+        self.shader_roots = [Path(r).resolve() for r in shader_roots]
+        self._textures: dict[tuple[str, bool], TextureEntry] = {}
+        self._cubemaps: dict[str, TextureEntry] = {}
+        self._heightmaps: dict[str, np.ndarray] = {}
+        self._meshes: dict[str, GpuMesh] = {}
+        self._programs: dict[str, ProgramEntry] = {}
+        self._closed = False
+        # Bilinear filtering across cube faces; without it face edges show as seams.
+        ctx.enable_direct(GL_TEXTURE_CUBE_MAP_SEAMLESS)
+
+    # ---- textures -------------------------------------------------------------------
+
+    def texture(self, name: str, repeat: bool = True) -> moderngl.Texture:
+        """A mipmapped 2D texture from PNG/JPG/TGA, bottom row first as GL expects."""
+        key = (name, repeat)
+        entry = self._textures.get(key)
+        if entry is None:
+            path = self.assets.find(name)
+            entry = TextureEntry(self._upload_texture(path, repeat), [path], 0)
+            entry.nbytes = _texture_bytes(entry.texture, mipmapped=True)
+            self._textures[key] = entry
+        return entry.texture  # type: ignore[return-value]
+
+    def _upload_texture(self, path: Path, repeat: bool) -> moderngl.Texture:
+        pixels = images.load_image(path)
+        height, width, components = pixels.shape
+        texture = self.ctx.texture((width, height), components, np.flipud(pixels).tobytes())
+        texture.repeat_x = texture.repeat_y = repeat
+        texture.build_mipmaps()
+        texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        texture.anisotropy = 8.0
+        return texture
+
+    def cube_face_paths(self, name: str) -> list[Path]:
+        """The six files ``px nx py ny pz nz`` (any image suffix) in the folder ``name``."""
+        folder = name.rstrip("/")
+        return [
+            self.assets.find_any(f"{folder}/{face}", images.IMAGE_SUFFIXES)
+            for face in CUBE_FACE_NAMES
+        ]
+
+    def cubemap(self, name: str) -> moderngl.TextureCube:
+        """A cube map from a folder of six faces, uploaded in GL order with no flip."""
+        entry = self._cubemaps.get(name)
+        if entry is None:
+            paths = self.cube_face_paths(name)
+            texture = self._upload_cubemap(paths)
+            entry = TextureEntry(texture, paths, _texture_bytes(texture, mipmapped=True))
+            self._cubemaps[name] = entry
+        return entry.texture  # type: ignore[return-value]
+
+    def _upload_cubemap(self, paths: Sequence[Path]) -> moderngl.TextureCube:
+        faces = images.load_cube_faces(paths)
+        size = faces[0].shape[0]
+        # Top row first, no vertical flip: row 0 of each image lands at t = 0, as the
+        # specification's face table (and every OpenGL skybox pack) expects.
+        data = b"".join(face.tobytes() for face in faces)
+        texture = self.ctx.texture_cube((size, size), 3, data)
+        texture.build_mipmaps()
+        texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        self.ctx.enable_direct(GL_TEXTURE_CUBE_MAP_SEAMLESS)
+        return texture
+
+    # ---- heightmaps and meshes --------------------------------------------------------
+
+    def heightmap(self, name: str) -> np.ndarray:
+        """Heights (rows = z, columns = x) in 8-bit units, from ``.raw`` or grayscale PNG."""
+        heights = self._heightmaps.get(name)
+        if heights is None:
+            heights = images.load_heightmap(self.assets.find(name))
+            self._heightmaps[name] = heights
+        return heights
+
+    def mesh(self, mesh: Mesh) -> GpuMesh:
+        """Upload (once) the geometry a :class:`Mesh` component describes."""
+        key = mesh.key()
+        gpu = self._meshes.get(key)
+        if gpu is None:
+            gpu = self._upload_mesh(self.build_mesh_data(mesh))
+            self._meshes[key] = gpu
+        return gpu
+
+    def build_mesh_data(self, mesh: Mesh) -> meshes.MeshData:
+        params = dict(mesh.params)
+        try:
+            if mesh.kind == "quad":
+                return meshes.quad()
+            if mesh.kind == "cube":
+                return meshes.cube()
+            if mesh.kind == "sphere":
+                return meshes.sphere(int(params.get("segments", 48)), int(params.get("rings", 24)))
+            if mesh.kind == "heightmap":
+                if not mesh.source:
+                    raise ResourceError("a heightmap mesh needs a source file")
+                return meshes.heightmap(
+                    self.heightmap(mesh.source),
+                    cell_size=float(params.get("cell_size", 16.0)),
+                    height_scale=float(params.get("height_scale", 1.25)),
+                    uv_scale=float(params.get("uv_scale", 1.0 / 16.0)),
+                )
+        except (TypeError, ValueError) as exc:
+            raise ResourceError(f"mesh {mesh.kind!r}: bad parameter ({exc})") from exc
+        raise ResourceError(
+            f"unknown mesh kind {mesh.kind!r}; expected one of: quad, cube, sphere, heightmap"
+        )
+
+    def _upload_mesh(self, data: meshes.MeshData) -> GpuMesh:
+        vbo = self.ctx.buffer(data.interleaved().tobytes())
+        ibo = self.ctx.buffer(data.indices.tobytes()) if data.indices is not None else None
+        mode = moderngl.TRIANGLE_STRIP if data.primitive == "triangle_strip" else moderngl.TRIANGLES
+        count = int(data.indices.size) if data.indices is not None else data.vertex_count
+        return GpuMesh(vbo, ibo, data.vertex_count, count, mode, data)
+
+    def vertex_array(self, mesh: Mesh, program_name: str) -> moderngl.VertexArray:
+        """The vertex array binding ``mesh`` to the current program called ``program_name``.
+
+        Cached per (mesh, program); rebuilt when the program was swapped by a reload, so the
+        geometry itself survives every shader change.
+        """
+        gpu = self.mesh(mesh)
+        program = self.program(program_name)
+        vao = gpu.vertex_arrays.get(program_name)
+        if vao is not None and vao.program is program:
+            return vao
+        if vao is not None:
+            vao.release()
+        vao = self.ctx.vertex_array(
+            program, [(gpu.vbo, *_vertex_format(program))], gpu.ibo, index_element_size=4
+        )
+        gpu.vertex_arrays[program_name] = vao
+        return vao
+
+    # ---- programs --------------------------------------------------------------------
+
+    def program(self, name: str) -> moderngl.Program:
+        """The program ``name`` built from ``name.vert`` + ``name.frag`` (+ ``name.geom``)."""
+        entry = self._programs.get(name)
+        if entry is None:
+            program, files = self.compile_program(name)
+            entry = ProgramEntry(program, files)
+            self._programs[name] = entry
+        return entry.program
+
+    def shader_path(self, filename: str) -> Path | None:
+        for root in self.shader_roots:
+            candidate = root / filename
+            if candidate.is_file():
+                return candidate
+        return None
+
+    def compile_program(self, name: str) -> tuple[moderngl.Program, list[Path]]:
+        """Compile a program from disk without caching it; raise ShaderError naming file:line."""
+        sources: dict[str, glsl.ShaderSource] = {}
+        for stage, suffix in SHADER_STAGES:
+            path = self.shader_path(name + suffix)
+            if path is not None:
+                sources[stage] = glsl.preprocess(path, self.shader_roots)
+        for required in ("vertex_shader", "fragment_shader"):
+            if required not in sources:
+                suffix = dict(SHADER_STAGES)[required]
+                roots = ", ".join(str(r) for r in self.shader_roots)
+                raise ShaderError(f"shader {name}{suffix} not found; searched: {roots}")
+        try:
+            program = self.ctx.program(**{stage: src.text for stage, src in sources.items()})
+        except moderngl.Error as exc:
+            message, locations = _map_program_error(str(exc), sources)
+            raise ShaderError(message, locations) from None
+        files: list[Path] = []
+        for src in sources.values():
+            files += [f for f in src.files if f not in files]
+        return program, files
+
+    def replace_program(self, name: str, program: moderngl.Program, files: list[Path]) -> None:
+        """Swap in a new program for ``name`` and release the old one (hot reload)."""
+        old = self._programs.get(name)
+        generation = old.generation + 1 if old else 0
+        self._programs[name] = ProgramEntry(program, files, generation)
+        if old is not None:
+            for gpu in self._meshes.values():
+                vao = gpu.vertex_arrays.pop(name, None)
+                if vao is not None:
+                    vao.release()
+            old.program.release()
+
+    def program_names(self) -> list[str]:
+        return list(self._programs)
+
+    def program_files(self, name: str) -> list[Path]:
+        return list(self._programs[name].files)
+
+    # ---- bookkeeping -----------------------------------------------------------------
+
+    def stats(self) -> dict[str, dict[str, int]]:
+        """Counts and GPU bytes by kind: proof that nothing leaked."""
+        textures = list(self._textures.values())
+        cubes = list(self._cubemaps.values())
+        vaos = sum(len(g.vertex_arrays) for g in self._meshes.values())
+        mesh_bytes = sum(g.vbo.size + (g.ibo.size if g.ibo else 0) for g in self._meshes.values())
+        return {
+            "textures": {"count": len(textures), "bytes": sum(t.nbytes for t in textures)},
+            "cubemaps": {"count": len(cubes), "bytes": sum(t.nbytes for t in cubes)},
+            "meshes": {"count": len(self._meshes), "bytes": mesh_bytes},
+            "vertex_arrays": {"count": vaos, "bytes": 0},
+            "programs": {"count": len(self._programs), "bytes": 0},
+            "heightmaps": {
+                "count": len(self._heightmaps),
+                "bytes": sum(h.nbytes for h in self._heightmaps.values()),
+            },
+        }
+
+    def gpu_bytes(self) -> int:
+        return sum(v["bytes"] for k, v in self.stats().items() if k != "heightmaps")
+
+    def close(self) -> None:
+        """Release every GL object this manager made; safe to call twice."""
+        if self._closed:
+            return
+        for gpu in self._meshes.values():
+            for vao in gpu.vertex_arrays.values():
+                vao.release()
+            gpu.vbo.release()
+            if gpu.ibo is not None:
+                gpu.ibo.release()
+        for entry in [*self._textures.values(), *self._cubemaps.values()]:
+            entry.texture.release()
+        for program_entry in self._programs.values():
+            program_entry.program.release()
+        self._meshes.clear()
+        self._textures.clear()
+        self._cubemaps.clear()
+        self._programs.clear()
+        self._heightmaps.clear()
+        self._closed = True
+
+    def __enter__(self) -> ResourceManager:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+def _texture_bytes(texture: moderngl.Texture | moderngl.TextureCube, mipmapped: bool) -> int:
+    width, height = texture.size
+    faces = 6 if isinstance(texture, moderngl.TextureCube) else 1
+    base = width * height * texture.components * faces
+    return base * 4 // 3 if mipmapped else base
+
+
+def _vertex_format(program: moderngl.Program) -> list[str]:
+    """Buffer format naming only the attributes ``program`` uses; skip the others' bytes."""
+    parts: list[str] = []
+    names: list[str] = []
+    for name, size in meshes.VERTEX_ATTRIBUTES:
+        if name in program:
+            parts.append(f"{size}f")
+            names.append(name)
+        else:
+            parts.append(f"{size * 4}x")
+    return [" ".join(parts), *names]
+
+
+def _map_program_error(
+    error: str, sources: dict[str, glsl.ShaderSource]
+) -> tuple[str, list[tuple[str, int]]]:
+    """Split moderngl's error text by stage and map each stage's log to file:line."""
+    logs: dict[str, list[str]] = {}
+    current: str | None = None
+    for line in error.splitlines():
+        header = _STAGE_HEADER.match(line.strip())
+        if header:
+            current = header.group(1)
+            continue
+        if current is not None and not line.startswith("==="):
+            logs.setdefault(current, []).append(line)
+    if not logs:  # a link error: no stage or line to point at
+        names = ", ".join(str(s.files[0]) for s in sources.values() if s.files)
+        detail = " ".join(
+            ln.strip() for ln in error.splitlines()[1:] if ln.strip() and "===" not in ln
+        )
+        detail = detail.removeprefix("Program ").strip()
+        first = next(iter(sources.values()))
+        return f"{names}: link error: {detail}", [(str(first.files[0]), 0)]
+    messages: list[str] = []
+    locations: list[tuple[str, int]] = []
+    for stage, lines in logs.items():
+        text, where = glsl.map_log("\n".join(lines), sources[stage])
+        messages.append(text)
+        locations += where
+    return "\n".join(messages), locations

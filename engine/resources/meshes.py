@@ -1,0 +1,176 @@
+"""Geometry builders: vertex arrays on the CPU, ready for the resource manager to upload.
+
+Every mesh carries positions, normals, tangents (w = handedness, so the bitangent is
+``cross(N, T) * w``), texture coordinates and colours, so any lit program can draw it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+# Interleaved layout shared by every mesh and every program: 16 floats, 64 bytes.
+VERTEX_ATTRIBUTES: tuple[tuple[str, int], ...] = (
+    ("in_position", 3),
+    ("in_normal", 3),
+    ("in_tangent", 4),
+    ("in_texcoord", 2),
+    ("in_colour", 4),
+)
+
+
+@dataclass
+class MeshData:
+    positions: np.ndarray  # (n, 3) float32
+    normals: np.ndarray  # (n, 3)
+    tangents: np.ndarray  # (n, 4)
+    texcoords: np.ndarray  # (n, 2)
+    colours: np.ndarray  # (n, 4)
+    indices: np.ndarray | None  # (m,) uint32, or None for a plain vertex list
+    primitive: str = "triangles"  # "triangles" or "triangle_strip"
+
+    @property
+    def vertex_count(self) -> int:
+        return int(self.positions.shape[0])
+
+    def interleaved(self) -> np.ndarray:
+        """Return one float32 array in :data:`VERTEX_ATTRIBUTES` order."""
+        return np.ascontiguousarray(
+            np.hstack(
+                [self.positions, self.normals, self.tangents, self.texcoords, self.colours]
+            ).astype(np.float32)
+        )
+
+
+def _white(n: int) -> np.ndarray:
+    return np.ones((n, 4), dtype=np.float32)
+
+
+def quad() -> MeshData:
+    """A 2x2 quad in the XY plane facing -Z, drawn as a triangle strip (as in the tutorial)."""
+    positions = np.array([[-1, -1, 0], [-1, 1, 0], [1, -1, 0], [1, 1, 0]], dtype=np.float32)
+    texcoords = np.array([[0, 1], [0, 0], [1, 1], [1, 0]], dtype=np.float32)
+    normals = np.tile(np.array([0, 0, -1], dtype=np.float32), (4, 1))
+    # v grows as y falls, so dP/dv = -Y = cross(N, T): handedness +1.
+    tangents = np.tile(np.array([1, 0, 0, 1], dtype=np.float32), (4, 1))
+    return MeshData(positions, normals, tangents, texcoords, _white(4), None, "triangle_strip")
+
+
+def heightmap(
+    heights: np.ndarray,
+    cell_size: float = 16.0,
+    height_scale: float = 1.25,
+    uv_scale: float = 1.0 / 16.0,
+) -> MeshData:
+    """Grid mesh over ``heights`` (rows = z, columns = x), normals from central differences.
+
+    Sample (row i, column j) sits at ``(j * cell_size, h * height_scale, i * cell_size)``
+    with texture coordinates ``(j, i) * uv_scale``; vectorised, no per-vertex Python.
+    """
+    h = np.asarray(heights, dtype=np.float32)
+    rows, cols = h.shape
+    world_h = h * np.float32(height_scale)
+    jj, ii = np.meshgrid(np.arange(cols, dtype=np.float32), np.arange(rows, dtype=np.float32))
+    positions = np.stack([jj * cell_size, world_h, ii * cell_size], axis=-1).reshape(-1, 3)
+
+    # Slopes in world units: central differences inside, one-sided at the border.
+    dh_dz, dh_dx = np.gradient(world_h, np.float32(cell_size))
+    inv_len = 1.0 / np.sqrt(dh_dx * dh_dx + dh_dz * dh_dz + np.float32(1.0))
+    normals = np.stack([-dh_dx * inv_len, inv_len, -dh_dz * inv_len], axis=-1).reshape(-1, 3)
+
+    # Tangent = dP/du = (1, dh/dx, 0): already orthogonal to (-dh/dx, 1, -dh/dz).
+    # v grows with +Z and cross(N, T) = cross(+Y, +X) = -Z, so the handedness is -1.
+    inv_t = 1.0 / np.sqrt(np.float32(1.0) + dh_dx * dh_dx)
+    tangents4 = np.stack(
+        [inv_t, dh_dx * inv_t, np.zeros_like(inv_t), np.full_like(inv_t, -1.0)], axis=-1
+    ).reshape(-1, 4)
+
+    texcoords = np.stack([jj, ii], axis=-1).reshape(-1, 2) * np.float32(uv_scale)
+    indices = grid_indices(rows, cols)
+    n = positions.shape[0]
+    return MeshData(
+        positions.astype(np.float32),
+        normals.astype(np.float32),
+        tangents4.astype(np.float32),
+        texcoords.astype(np.float32),
+        _white(n),
+        indices,
+    )
+
+
+def grid_indices(rows: int, cols: int) -> np.ndarray:
+    """Two counter-clockwise (seen from +Y) triangles per grid cell, as uint32."""
+    base = (np.arange(rows - 1, dtype=np.uint32)[:, None] * cols) + np.arange(
+        cols - 1, dtype=np.uint32
+    )[None, :]
+    base = base.reshape(-1)
+    a, b, c, d = base, base + cols, base + cols + 1, base + 1
+    # (a, b, c): a=(i, j), b=(i+1, j), c=(i+1, j+1) winds counter-clockwise seen from +Y.
+    return np.stack([a, b, c, c, d, a], axis=1).reshape(-1).astype(np.uint32)
+
+
+def sphere(segments: int = 48, rings: int = 24) -> MeshData:
+    """A unit UV sphere with outward normals and tangents along increasing longitude."""
+    lon = np.linspace(0.0, 2.0 * np.pi, segments + 1, dtype=np.float64)
+    lat = np.linspace(0.0, np.pi, rings + 1, dtype=np.float64)
+    lon_g, lat_g = np.meshgrid(lon, lat)  # rows = latitude from the north pole
+    x = np.sin(lat_g) * np.sin(lon_g)
+    y = np.cos(lat_g)
+    z = np.sin(lat_g) * np.cos(lon_g)
+    normals = np.stack([x, y, z], axis=-1).reshape(-1, 3)
+    tangents = np.stack([np.cos(lon_g), np.zeros_like(lon_g), -np.sin(lon_g)], axis=-1).reshape(
+        -1, 3
+    )
+    uv = np.stack([lon_g / (2 * np.pi), 1.0 - lat_g / np.pi], axis=-1).reshape(-1, 2)
+    # v grows northwards (+Y-ish); cross(N, T) points south, so the handedness is -1.
+    tangents4 = np.hstack([tangents, -np.ones((tangents.shape[0], 1))])
+    # Winding: counter-clockwise seen from outside.
+    a, b, c, d = grid_corners(rings + 1, segments + 1)
+    indices = np.stack([a, b, c, c, d, a], axis=1).reshape(-1).astype(np.uint32)
+    n = normals.shape[0]
+    return MeshData(
+        normals.astype(np.float32),
+        normals.astype(np.float32),
+        tangents4.astype(np.float32),
+        uv.astype(np.float32),
+        _white(n),
+        indices,
+    )
+
+
+def grid_corners(rows: int, cols: int) -> tuple[np.ndarray, ...]:
+    base = (np.arange(rows - 1)[:, None] * cols + np.arange(cols - 1)[None, :]).reshape(-1)
+    return base, base + cols, base + cols + 1, base + 1
+
+
+def cube() -> MeshData:
+    """A unit cube (-1..1) with 24 vertices so each face has its own normal and tangent."""
+    # (normal, tangent, bitangent) per face; corners = n + s*t + u*b for s,u in -1..1
+    faces = [
+        ((1, 0, 0), (0, 0, -1), (0, 1, 0)),
+        ((-1, 0, 0), (0, 0, 1), (0, 1, 0)),
+        ((0, 1, 0), (1, 0, 0), (0, 0, -1)),
+        ((0, -1, 0), (1, 0, 0), (0, 0, 1)),
+        ((0, 0, 1), (1, 0, 0), (0, 1, 0)),
+        ((0, 0, -1), (-1, 0, 0), (0, 1, 0)),
+    ]
+    corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], dtype=np.float32)
+    positions, normals, tangents, uvs, indices = [], [], [], [], []
+    for f, (n, t, b) in enumerate(faces):
+        n_, t_, b_ = (np.array(v, dtype=np.float32) for v in (n, t, b))
+        positions.append(n_ + corners[:, :1] * t_ + corners[:, 1:] * b_)
+        normals.append(np.tile(n_, (4, 1)))
+        handedness = float(np.sign(np.dot(np.cross(n_, t_), b_)))
+        tangents.append(np.tile(np.append(t_, handedness), (4, 1)))
+        uvs.append((corners + 1.0) / 2.0)
+        o = 4 * f
+        indices += [o, o + 1, o + 2, o + 2, o + 3, o]
+    return MeshData(
+        np.vstack(positions).astype(np.float32),
+        np.vstack(normals).astype(np.float32),
+        np.vstack(tangents).astype(np.float32),
+        np.vstack(uvs).astype(np.float32),
+        _white(24),
+        np.array(indices, dtype=np.uint32),
+    )

@@ -1,0 +1,82 @@
+"""A scene's esper world, named, so that several scenes (and tests) never share state."""
+
+from __future__ import annotations
+
+import uuid
+from collections.abc import Iterator
+from typing import Any, TypeVar
+
+import esper
+
+T = TypeVar("T")
+
+
+class World:
+    """Owns one esper world; every call switches to it first, so callers never have to."""
+
+    def __init__(self, name: str | None = None) -> None:
+        self.name = name or f"tarn-world-{uuid.uuid4().hex[:12]}"
+        esper.switch_world(self.name)
+
+    def activate(self) -> None:
+        if esper.current_world != self.name:
+            esper.switch_world(self.name)
+
+    def create_entity(self, *components: Any) -> int:
+        self.activate()
+        return esper.create_entity(*components)
+
+    def delete_entity(self, entity: int) -> None:
+        self.activate()
+        esper.delete_entity(entity, immediate=True)
+
+    def add_component(self, entity: int, component: Any) -> None:
+        self.activate()
+        esper.add_component(entity, component)
+
+    def remove_component(self, entity: int, component_type: type) -> None:
+        self.activate()
+        esper.remove_component(entity, component_type)
+
+    def component(self, entity: int, component_type: type[T]) -> T:
+        self.activate()
+        return esper.component_for_entity(entity, component_type)
+
+    def try_component(self, entity: int, component_type: type[T]) -> T | None:
+        self.activate()
+        return esper.try_component(entity, component_type)
+
+    def components_for_entity(self, entity: int) -> tuple[Any, ...]:
+        self.activate()
+        return esper.components_for_entity(entity)
+
+    def query(self, *component_types: type) -> list[tuple[int, Any]]:
+        """Entities with all the given components, as esper's ``get_components`` gives them."""
+        self.activate()
+        return esper.get_components(*component_types)
+
+    def query_one(self, component_type: type[T]) -> Iterator[tuple[int, T]]:
+        self.activate()
+        return iter(esper.get_component(component_type))
+
+    def entities(self) -> list[int]:
+        self.activate()
+        return list(esper.get_entities())
+
+    def add_processor(self, processor: esper.Processor, priority: int = 0) -> None:
+        self.activate()
+        esper.add_processor(processor, priority)
+
+    def process(self, *args: Any) -> None:
+        self.activate()
+        esper.process(*args)
+
+    def clear(self) -> None:
+        self.activate()
+        esper.clear_database()
+
+    def delete(self) -> None:
+        """Drop the world and everything in it; switch to the default world first."""
+        if self.name in esper.list_worlds():
+            esper.switch_world("default")
+            esper.delete_world(self.name)

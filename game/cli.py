@@ -1,0 +1,110 @@
+"""The command line: ``python -m game [play|render] ...``."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from engine.errors import TarnError
+from game import demo
+from game.still import DEFAULT_PASSES, StillOptions, render_still
+
+log = logging.getLogger("game")
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"size must look like 1280x720, got {text!r}") from None
+    if not (16 <= w <= 8192 and 16 <= h <= 8192):
+        raise argparse.ArgumentTypeError(f"size must be 16..8192 on each side, got {text!r}")
+    return w, h
+
+
+def parse_vec3(text: str) -> tuple[float, float, float]:
+    try:
+        x, y, z = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y,Z (three numbers), got {text!r}") from None
+    return x, y, z
+
+
+def parse_passes(text: str) -> list[str]:
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise argparse.ArgumentTypeError("--passes needs at least one pass name")
+    return names
+
+
+def add_camera_options(parser: argparse.ArgumentParser) -> None:
+    start = demo.CameraStart()
+    parser.add_argument("--camera-pos", type=parse_vec3, default=start.position, metavar="X,Y,Z")
+    parser.add_argument("--yaw", type=float, default=start.yaw, metavar="DEG")
+    parser.add_argument("--pitch", type=float, default=start.pitch, metavar="DEG")
+    parser.add_argument("--fov", type=float, default=start.fov, metavar="DEG")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m game", description="The Tarn demo level.")
+    parser.add_argument("-v", "--verbose", action="store_true", help="log more")
+    sub = parser.add_subparsers(dest="command")
+
+    render = sub.add_parser("render", help="render one frame headless and write a PNG")
+    render.add_argument("--out", type=Path, default=Path("shot.png"))
+    render.add_argument("--size", type=parse_size, default=(1280, 720), metavar="WxH")
+    add_camera_options(render)
+    render.add_argument("--time", type=float, default=0.0, metavar="SECONDS")
+    render.add_argument(
+        "--passes",
+        type=parse_passes,
+        default=None,
+        metavar="A,B",
+        help=f"render only these passes, in pipeline order (default: {','.join(DEFAULT_PASSES)})",
+    )
+    render.add_argument(
+        "--skybox",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="folder of six faces px nx py ny pz nz (.png or .jpg)",
+    )
+    return parser
+
+
+def run_render(args: argparse.Namespace) -> int:
+    if not -90.0 <= args.pitch <= 90.0:
+        raise TarnError(f"--pitch must be within -90..90 degrees, got {args.pitch}")
+    if not 1.0 <= args.fov <= 179.0:
+        raise TarnError(f"--fov must be within 1..179 degrees, got {args.fov}")
+    options = StillOptions(
+        size=args.size,
+        camera=demo.CameraStart(args.camera_pos, args.yaw, args.pitch, args.fov),
+        time=args.time,
+        passes=args.passes,
+        skybox_dir=args.skybox,
+    )
+    image = render_still(options)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    image.save(args.out)
+    print(f"wrote {args.out} ({options.size[0]}x{options.size[1]})")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(
+        level=logging.DEBUG if args.verbose else logging.INFO, format="%(levelname)s %(message)s"
+    )
+    try:
+        if args.command == "render":
+            return run_render(args)
+        parser.print_help()
+        return 2
+    except TarnError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
