@@ -116,19 +116,3 @@ def cube_face_directions(face: int, size: int) -> np.ndarray:
         raise ValueError(f"cube face index must be 0..5, got {face}")
     v = np.stack(d, axis=-1)
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
-
-
-def cube_lookup(directions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Map directions (..., 3) to (face index, s, t) in [0, 1], per the specification."""
-    d = np.asarray(directions, dtype=np.float64)
-    x, y, z = d[..., 0], d[..., 1], d[..., 2]
-    ax, ay, az = np.abs(x), np.abs(y), np.abs(z)
-    face = np.where(
-        (ax >= ay) & (ax >= az),
-        np.where(x >= 0, 0, 1),
-        np.where(ay >= az, np.where(y >= 0, 2, 3), np.where(z >= 0, 4, 5)),
-    )
-    sc = np.choose(face, [-z, z, x, x, x, -x])
-    tc = np.choose(face, [-y, -y, z, -z, -y, -y])
-    ma = np.choose(face, [ax, ax, ay, ay, az, az])
-    return face, (sc / ma + 1.0) / 2.0, (tc / ma + 1.0) / 2.0

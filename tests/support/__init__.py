@@ -1,0 +1,1 @@
+"""Helpers shared by the test suites (no fixtures here: see the conftest files)."""

@@ -1,0 +1,79 @@
+"""Pass ordering, discovery through entry points, and run-time toggling (no GL)."""
+
+from __future__ import annotations
+
+import pytest
+
+from engine.errors import PipelineError
+from engine.render.pass_base import RenderPass
+from engine.render.pipeline import Pipeline, discover_passes, resolve_order
+
+
+def make_pass(name: str, after=(), before=()) -> type[RenderPass]:
+    return type(name.title(), (RenderPass,), {"name": name, "after": after, "before": before})
+
+
+@pytest.fixture
+def registry():
+    return {
+        "sky": make_pass("sky", before=("ground",)),
+        "ground": make_pass("ground", after=("sky",)),
+        "water": make_pass("water", after=("ground",)),
+        "fog": make_pass("fog", after=("water",)),
+    }
+
+
+def test_builtin_passes_are_found_through_entry_points():
+    found = discover_passes()
+    assert {"skybox", "terrain", "water"} <= set(found)
+    assert found["terrain"].name == "terrain"
+
+
+def test_default_pipeline_orders_the_tutorial_passes():
+    order = resolve_order(["skybox", "terrain", "water"], discover_passes())
+    assert order == ["skybox", "terrain", "water"]
+
+
+def test_explicit_order_is_kept(registry):
+    assert resolve_order(["sky", "ground", "water"], registry) == ["sky", "ground", "water"]
+
+
+def test_no_order_sorts_by_constraints(registry):
+    shuffled = {k: registry[k] for k in ("fog", "water", "ground", "sky")}
+    assert resolve_order(None, shuffled) == ["sky", "ground", "water", "fog"]
+
+
+def test_unknown_pass_is_named_with_a_suggestion(registry):
+    with pytest.raises(PipelineError, match=r"unknown render pass 'watr'.*did you mean 'water'"):
+        resolve_order(["sky", "watr"], registry)
+
+
+def test_duplicate_pass_is_an_error(registry):
+    with pytest.raises(PipelineError, match=r"'ground' appears twice"):
+        resolve_order(["sky", "ground", "ground"], registry)
+
+
+def test_cycle_names_the_passes(registry):
+    registry["sky"] = make_pass("sky", after=("fog",))
+    with pytest.raises(PipelineError, match=r"cycle: .*fog.*sky"):
+        resolve_order(None, registry)
+
+
+def test_order_breaking_a_constraint_is_an_error(registry):
+    with pytest.raises(PipelineError, match=r"'water' before 'ground'"):
+        resolve_order(["sky", "water", "ground"], registry)
+
+
+def test_constraints_bind_only_passes_that_are_present(registry):
+    assert resolve_order(["water", "sky"], registry) == ["water", "sky"]
+
+
+def test_passes_toggle_at_run_time(registry):
+    pipeline = Pipeline.from_names(["sky", "ground", "water"], registry)
+    assert pipeline.toggle(1).name == "ground"
+    assert [p.enabled for p in pipeline.passes] == [True, False, True]
+    pipeline.only(["water"])
+    assert [p.enabled for p in pipeline.passes] == [False, False, True]
+    assert pipeline.toggle(7) is None
+    with pytest.raises(PipelineError, match="no pass 'nope'"):
+        pipeline.only(["nope"])
