@@ -134,6 +134,42 @@ class ResourceManager:
         self.ctx.enable_direct(GL_TEXTURE_CUBE_MAP_SEAMLESS)
         return texture
 
+    def texture_keys(self) -> list[tuple[str, bool]]:
+        """The ``(name, repeat)`` keys of every cached 2D texture."""
+        return list(self._textures)
+
+    def texture_files(self, name: str, repeat: bool = True) -> list[Path]:
+        return list(self._textures[(name, repeat)].files)
+
+    def cubemap_names(self) -> list[str]:
+        return list(self._cubemaps)
+
+    def cubemap_files(self, name: str) -> list[Path]:
+        return list(self._cubemaps[name].files)
+
+    def reload_texture(self, name: str, repeat: bool = True) -> moderngl.Texture:
+        """Re-read a cached texture from disk and swap it in; on error keep the old one.
+
+        Raises ResourceError naming the file when the image is missing or unreadable (for
+        example half-written); the cache then still holds the last good texture.
+        """
+        key = (name, repeat)
+        old = self._textures[key]
+        path = self.assets.find(name)
+        texture = self._upload_texture(path, repeat)
+        self._textures[key] = TextureEntry(texture, [path], _texture_bytes(texture, mipmapped=True))
+        old.texture.release()
+        return texture
+
+    def reload_cubemap(self, name: str) -> moderngl.TextureCube:
+        """Re-read a cached cube map's six faces and swap it in; on error keep the old one."""
+        old = self._cubemaps[name]
+        paths = self.cube_face_paths(name)
+        texture = self._upload_cubemap(paths)
+        self._cubemaps[name] = TextureEntry(texture, paths, _texture_bytes(texture, mipmapped=True))
+        old.texture.release()
+        return texture
+
     # ---- heightmaps and meshes --------------------------------------------------------
 
     def heightmap(self, name: str) -> np.ndarray:
@@ -243,17 +279,36 @@ class ResourceManager:
             files += [f for f in src.files if f not in files]
         return program, files
 
-    def replace_program(self, name: str, program: moderngl.Program, files: list[Path]) -> None:
-        """Swap in a new program for ``name`` and release the old one (hot reload)."""
+    def replace_program(
+        self,
+        name: str,
+        program: moderngl.Program,
+        files: list[Path],
+        release_old: bool = True,
+    ) -> moderngl.Program | None:
+        """Swap in a new program for ``name`` and release the old one (hot reload).
+
+        With ``release_old=False`` the old program is returned instead, and the caller owns
+        it: a hot reloader keeps it until a frame has drawn with the new one, to swap it back
+        if that frame fails.
+        """
         old = self._programs.get(name)
         generation = old.generation + 1 if old else 0
         self._programs[name] = ProgramEntry(program, files, generation)
-        if old is not None:
-            for gpu in self._meshes.values():
-                vao = gpu.vertex_arrays.pop(name, None)
-                if vao is not None:
-                    vao.release()
+        if old is None:
+            return None
+        for gpu in self._meshes.values():
+            vao = gpu.vertex_arrays.pop(name, None)
+            if vao is not None:
+                vao.release()
+        if release_old:
             old.program.release()
+            return None
+        return old.program
+
+    def program_generation(self, name: str) -> int:
+        """How many times ``name`` was replaced: lets a caller see that a swap happened."""
+        return self._programs[name].generation
 
     def program_names(self) -> list[str]:
         return list(self._programs)
