@@ -158,6 +158,7 @@ class Pipeline:
         self.timings: dict[str, PassTiming] = {p.name: PassTiming() for p in passes}
         self.measure_gpu = False
         self._queries: dict[str, moderngl.Query] = {}
+        self._pending: set[str] = set()
         self._ctx: moderngl.Context | None = None
 
     @classmethod
@@ -206,7 +207,13 @@ class Pipeline:
             render_pass.setup(ctx, resources)
 
     def render(self, frame: Frame) -> None:
-        """Run every enabled pass; with ``measure_gpu`` also read GL time queries."""
+        """Run every enabled pass; with ``measure_gpu`` wrap each in a GL time query.
+
+        Query results are read by :meth:`collect_gpu_timings`, called at the start of the
+        next frame (or by whoever finished this one), so reading them never stalls the
+        frame that issued them.
+        """
+        self.collect_gpu_timings()
         for render_pass in self.passes:
             timing = self.timings[render_pass.name]
             if not render_pass.enabled:
@@ -219,15 +226,19 @@ class Pipeline:
                     query = self._queries[render_pass.name] = frame.ctx.query(time=True)
                 with query:
                     render_pass.render(frame)
+                self._pending.add(render_pass.name)
             else:
                 render_pass.render(frame)
             timing.cpu_ms = (time.perf_counter() - start) * 1000.0
-        if self.measure_gpu:
-            for name, query in self._queries.items():
-                if self.get(name).enabled:
-                    self.timings[name].gpu_ms = query.elapsed / 1e6
+
+    def collect_gpu_timings(self) -> None:
+        """Read the time queries issued by the last frame into :attr:`timings`."""
+        for name in self._pending:
+            self.timings[name].gpu_ms = self._queries[name].elapsed / 1e6
+        self._pending.clear()
 
     def release(self) -> None:
         for render_pass in self.passes:
             render_pass.release()
+        self._pending.clear()
         self._queries.clear()  # moderngl queries have no release; the context frees them
