@@ -1,19 +1,22 @@
 """Notice changed files by polling ``os.stat`` between frames, with a quiet-period debounce.
 
 Why polling and not a watcher thread (``watchfiles``/inotify): a game watches a few dozen
-files, and one ``os.stat`` costs about a microsecond, so a sweep at the frame rate costs a
-few hundredths of a percent of a core; the sweep runs on the main thread between frames,
-so nothing crosses threads, GL calls stay on the thread that owns the context, and tests
-drive it deterministically with their own clock. Polling also sees what inotify misses:
-a file replaced by rename (a new inode), a file on a network or bind-mounted folder, and a
-file that is missing at first and appears later.
+files and one ``os.stat`` costs about a microsecond, so a sweep at the frame rate costs a
+few hundredths of a percent of a core (``tools/bench_reload.py`` measures it). The sweep
+runs on the main thread between frames, so nothing crosses threads, GL calls stay on the
+thread that owns the context, and tests drive it with their own clock. It watches exactly
+the files a program was built from, so an editor's swap and backup files next to them
+cost nothing, and a path that does not exist yet (a new ``.geom`` stage, a missing include)
+is watched the same way as one that does. The latency a thread would save is the sweep
+interval (10 ms), small beside the debounce every watcher needs anyway.
 
 A *signature* is ``(inode, size, mtime_ns, ctime_ns)``, or ``None`` for a missing file, so an
 atomic save by rename (new inode), a truncate-then-write (size and times), a ``touch`` and a
-delete are all changes. Changes are reported once every changed path has been quiet for
-``debounce`` seconds (an editor's several writes of one save, or a "save all", become one
-report), or once ``max_wait`` has passed since the first of them, so a file that never stops
-changing still gets through.
+delete are all changes. (On a file system with coarse timestamps, two saves of the same
+size within one clock tick look like one.) Changes are reported once every changed path
+has been quiet for ``debounce`` seconds (an editor's several writes of one save, or a "save
+all", become one report), or once ``max_wait`` has passed since the first of them, so a
+file that never stops changing still gets through.
 """
 
 from __future__ import annotations

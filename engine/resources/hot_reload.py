@@ -1,0 +1,378 @@
+"""Hot reload: watch what a ResourceManager loaded from disk and swap in new versions.
+
+Everything happens in :meth:`HotReloader.poll`, which the frame loop calls between frames on
+the thread that owns the GL context: stat the watched files (see :mod:`watcher`), and once
+a change has settled, recompile the programs that depend on it (through ``#include`` too)
+or re-upload the textures, and swap them into the manager. Passes look resources up by
+name every frame, so the next frame draws with the new version and nothing else changes.
+
+A program that fails to compile or link leaves the last good one in place; the error,
+mapped to ``file:line`` in the file the person edited, is logged once and kept in
+:attr:`HotReloader.errors` until a later change fixes it.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import TypeVar
+
+import moderngl
+
+from engine.errors import ResourceError, ShaderError
+from engine.resources import glsl
+from engine.resources.manager import SHADER_STAGES, ResourceManager
+from engine.resources.watcher import DEFAULT_DEBOUNCE, DEFAULT_MAX_WAIT, PollingWatcher
+
+log = logging.getLogger(__name__)
+
+T = TypeVar("T")
+
+PROGRAM = "program"
+TEXTURE = "texture"
+CUBEMAP = "cubemap"
+DEFAULT_INTERVAL = 0.01  # at most 100 sweeps a second, however fast frames come
+
+
+def resource_key(kind: str, name: str) -> str:
+    """The key of a resource in :attr:`HotReloader.errors`: ``"program:skybox"``."""
+    return f"{kind}:{name}"
+
+
+@dataclass(frozen=True)
+class ReloadError:
+    """Why a resource could not be reloaded; the last good version is still in use."""
+
+    resource: str
+    message: str
+    locations: tuple[tuple[str, int], ...] = ()
+
+    @property
+    def headline(self) -> str:
+        """The first line of the message: what a one-line banner shows."""
+        return self.message.splitlines()[0] if self.message else self.resource
+
+
+@dataclass(frozen=True)
+class Reload:
+    """One reload attempt: which resource, whether it worked, how long it took."""
+
+    resource: str
+    ok: bool
+    seconds: float
+    error: ReloadError | None = None
+
+
+@dataclass
+class _Watched:
+    """The files whose change reloads a resource, and folders that retry it while broken."""
+
+    kind: str
+    name: str
+    files: frozenset[Path]
+    retry_dirs: frozenset[Path] = frozenset()
+
+
+@dataclass
+class _Trial:
+    """A program swapped in but not yet drawn with; the old one is kept to swap back."""
+
+    name: str
+    old_program: moderngl.Program
+    old_files: list[Path]
+    edited: list[Path]
+
+
+@dataclass
+class _Index:
+    by_path: dict[Path, list[str]] = field(default_factory=dict)
+    by_dir: dict[Path, list[str]] = field(default_factory=dict)
+
+
+class HotReloader:
+    """Watch every program, texture and cube map ``resources`` has loaded; reload on change.
+
+    ``debounce`` is the quiet period a change must settle for (editors write a save in
+    several steps); ``interval`` caps how often :meth:`poll` stats the files.
+    """
+
+    def __init__(
+        self,
+        resources: ResourceManager,
+        debounce: float = DEFAULT_DEBOUNCE,
+        interval: float = DEFAULT_INTERVAL,
+        max_wait: float = DEFAULT_MAX_WAIT,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.resources = resources
+        self.interval = interval
+        self._clock = clock
+        self._watcher = PollingWatcher(debounce=debounce, max_wait=max(debounce, max_wait))
+        self._watched: dict[str, _Watched] = {}
+        self._errors: dict[str, ReloadError] = {}
+        self._trials: list[_Trial] = []
+        self._index = _Index()
+        self._seen: tuple[list[str], list[tuple[str, bool]], list[str]] = ([], [], [])
+        self._last_sweep = float("-inf")
+        self._closed = False
+        self._sync()
+
+    # ---- what the frame loop calls ----------------------------------------------------
+
+    @property
+    def errors(self) -> Mapping[str, ReloadError]:
+        """Resources whose latest change failed, by :func:`resource_key`; read-only view."""
+        return MappingProxyType(self._errors)
+
+    @property
+    def pending(self) -> bool:
+        """True while a change was seen and is waiting out the debounce."""
+        return self._watcher.pending
+
+    def watched_files(self) -> frozenset[Path]:
+        return self._watcher.paths
+
+    def poll(self, now: float | None = None) -> list[Reload]:
+        """Between frames: reload whatever changed on disk; never raises for a bad file."""
+        if self._closed:
+            return []
+        self._finish_trials()  # a frame has been drawn since the last poll
+        now = self._clock() if now is None else now
+        if now - self._last_sweep < self.interval:
+            return []
+        self._last_sweep = now
+        self._sync()
+        changed = self._watcher.poll(now)
+        if not changed:
+            return []
+        before = dict(self._errors)
+        reloads = [self._reload(key, changed) for key in self._affected(changed)]
+        self._rebuild_index()
+        self._log(reloads, before, set(changed))
+        return reloads
+
+    def run_frame(self, draw: Callable[[], T]) -> T:
+        """Call ``draw``; if it raises right after a program swap, swap back and redraw.
+
+        A program can compile and still break a frame (a uniform whose type changed no
+        longer takes the value the pass sets); the frame is then drawn again with the last
+        good programs, so none is lost. Errors unrelated to a swap propagate.
+        """
+        try:
+            result = draw()
+        except Exception as exc:
+            if not self._trials:
+                raise
+            self._revert_trials(exc)
+            return draw()
+        self._finish_trials()
+        return result
+
+    def close(self) -> None:
+        """Stop watching and release the programs kept for swapping back; safe twice."""
+        self._finish_trials()
+        self._watcher.watch(())
+        self._watched.clear()
+        self._closed = True
+
+    # ---- keeping the watched set in step with the manager ------------------------------
+
+    def _sync(self) -> None:
+        """Watch resources the manager loaded since the last sweep; forget released ones."""
+        res = self.resources
+        seen = (res.program_names(), res.texture_keys(), res.cubemap_names())
+        if seen == self._seen:
+            return
+        self._seen = seen
+        programs, textures, cubemaps = seen
+        wanted: set[str] = set()
+        for name in programs:
+            key = resource_key(PROGRAM, name)
+            wanted.add(key)
+            if key not in self._watched:
+                files = self._program_sources(name, res.program_files(name))
+                self._watched[key] = _Watched(PROGRAM, name, files)
+        for name, repeat in textures:
+            key = resource_key(TEXTURE, name)
+            wanted.add(key)
+            if key not in self._watched:
+                files = frozenset(res.texture_files(name, repeat))
+                self._watched[key] = _Watched(TEXTURE, name, files)
+        for name in cubemaps:
+            key = resource_key(CUBEMAP, name)
+            wanted.add(key)
+            if key not in self._watched:
+                self._watched[key] = _Watched(CUBEMAP, name, frozenset(res.cubemap_files(name)))
+        for key in list(self._watched):
+            if key not in wanted:
+                del self._watched[key]
+                self._errors.pop(key, None)
+        self._rebuild_index()
+
+    def _program_sources(self, name: str, compiled: Iterable[Path]) -> frozenset[Path]:
+        """The files a program was built from, plus every path a stage could come from.
+
+        Watching the stage paths that do not exist yet lets a new ``name.geom``, or a copy
+        in an earlier shader root that shadows the current one, reload the program too.
+        """
+        files = set(compiled)
+        for root in self.resources.shader_roots:
+            for _, suffix in SHADER_STAGES:
+                files.add(root / f"{name}{suffix}")
+        return frozenset(files)
+
+    def _broken_program_sources(self, name: str, exc: ShaderError) -> frozenset[Path]:
+        """What to watch after a failed build: today's include graph as far as it resolves."""
+        files = {Path(f) for f, _ in exc.locations if f}
+        roots = self.resources.shader_roots
+        for _, suffix in SHADER_STAGES:
+            path = self.resources.shader_path(f"{name}{suffix}")
+            if path is None:
+                continue
+            try:
+                files.update(glsl.preprocess(path, roots).files)
+            except ShaderError as include_error:  # a missing include or a cycle
+                files.update(Path(f) for f, _ in include_error.locations if f)
+        return self._program_sources(name, files)
+
+    def _rebuild_index(self) -> None:
+        index = _Index()
+        for key, watched in self._watched.items():
+            for path in watched.files:
+                index.by_path.setdefault(path, []).append(key)
+            for folder in watched.retry_dirs:
+                index.by_dir.setdefault(folder, []).append(key)
+        self._index = index
+        self._watcher.watch([*index.by_path, *index.by_dir])
+
+    def _affected(self, changed: list[Path]) -> list[str]:
+        """Resources to reload, in the manager's order; folders only retry broken ones."""
+        keys: dict[str, None] = {}
+        for path in changed:
+            for key in self._index.by_path.get(path, ()):
+                keys[key] = None
+            for key in self._index.by_dir.get(path, ()):
+                if key in self._errors:
+                    keys[key] = None
+        return list(keys)
+
+    # ---- reloading -------------------------------------------------------------------
+
+    def _reload(self, key: str, changed: list[Path]) -> Reload:
+        watched = self._watched[key]
+        start = time.perf_counter()
+        try:
+            if watched.kind == PROGRAM:
+                self._reload_program(watched, [p for p in changed if p in watched.files])
+            elif watched.kind == TEXTURE:
+                self._reload_texture(watched)
+            else:
+                self._reload_cubemap(watched)
+        except ShaderError as exc:
+            sources = self._broken_program_sources(watched.name, exc)
+            return self._failed(key, str(exc), exc.locations, sources, start)
+        except ResourceError as exc:
+            return self._failed(key, str(exc), [], watched.files, start)
+        except Exception as exc:  # a reload must never take the frame loop down
+            log.exception("reloading %s failed unexpectedly", key)
+            message = f"{key}: reload failed: {type(exc).__name__}: {exc}"
+            return self._failed(key, message, [], watched.files, start)
+        self._errors.pop(key, None)
+        return Reload(key, True, time.perf_counter() - start)
+
+    def _reload_program(self, watched: _Watched, edited: list[Path]) -> None:
+        name = watched.name
+        program, files = self.resources.compile_program(name)
+        old_files = self.resources.program_files(name)
+        old = self.resources.replace_program(name, program, files, release_old=False)
+        if old is not None:
+            self._trials.append(_Trial(name, old, old_files, edited or files[:1]))
+        watched.files = self._program_sources(name, files)
+        watched.retry_dirs = frozenset()
+
+    def _reload_texture(self, watched: _Watched) -> None:
+        files: set[Path] = set()
+        for name, repeat in self.resources.texture_keys():
+            if name == watched.name:
+                self.resources.reload_texture(name, repeat)
+                files.update(self.resources.texture_files(name, repeat))
+        watched.files = frozenset(files)
+        watched.retry_dirs = frozenset()
+
+    def _reload_cubemap(self, watched: _Watched) -> None:
+        self.resources.reload_cubemap(watched.name)
+        watched.files = frozenset(self.resources.cubemap_files(watched.name))
+        watched.retry_dirs = frozenset()
+
+    def _failed(
+        self,
+        key: str,
+        message: str,
+        locations: Iterable[tuple[str, int]],
+        sources: frozenset[Path],
+        start: float,
+    ) -> Reload:
+        watched = self._watched[key]
+        # Keep watching what worked before as well as what the broken version names, and
+        # the folders, so that creating a missing file retries the build.
+        watched.files = watched.files | sources
+        folders = {p.parent for p in watched.files}
+        if watched.kind == PROGRAM:
+            folders.update(self.resources.shader_roots)
+        watched.retry_dirs = frozenset(folders)
+        error = ReloadError(key, message, tuple(locations))
+        self._errors[key] = error
+        return Reload(key, False, time.perf_counter() - start, error)
+
+    # ---- swapping back a program that broke the frame ----------------------------------
+
+    def _finish_trials(self) -> None:
+        for trial in self._trials:
+            trial.old_program.release()
+        self._trials.clear()
+
+    def _revert_trials(self, exc: Exception) -> None:
+        trials, self._trials = self._trials, []
+        for trial in reversed(trials):
+            self.resources.replace_program(trial.name, trial.old_program, trial.old_files)
+            key = resource_key(PROGRAM, trial.name)
+            where = ", ".join(str(p) for p in trial.edited) or trial.name
+            message = (
+                f"{where}: program {trial.name} compiled, but drawing with it failed: "
+                f"{type(exc).__name__}: {exc}"
+            )
+            self._errors[key] = ReloadError(key, message)
+            log.error("%s (swapped back to the last good program)", message)
+        self._rebuild_index()
+
+    # ---- reporting -------------------------------------------------------------------
+
+    def _log(
+        self, reloads: list[Reload], before: Mapping[str, ReloadError], changed: set[Path]
+    ) -> None:
+        """One log record per distinct error per change, not one per frame or program.
+
+        A retry that only a folder change set off (an editor's swap file appearing) and
+        that fails the same way as before stays quiet: the person changed nothing.
+        """
+        failures: dict[str, list[str]] = {}
+        for reload in reloads:
+            if reload.ok:
+                fixed = " (error cleared)" if reload.resource in before else ""
+                log.info(
+                    "reloaded %s in %.1f ms%s", reload.resource, reload.seconds * 1000.0, fixed
+                )
+                continue
+            if reload.error is None:
+                continue
+            previous = before.get(reload.resource)
+            edited = changed & self._watched[reload.resource].files
+            if previous is not None and previous.message == reload.error.message and not edited:
+                continue
+            failures.setdefault(reload.error.message, []).append(reload.resource)
+        for message, keys in failures.items():
+            log.error("%s (kept the last good %s)", message, ", ".join(keys))
