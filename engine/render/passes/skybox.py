@@ -9,8 +9,6 @@ from engine.render.binding import apply_frame, set_uniform
 from engine.render.frame import Frame
 from engine.render.pass_base import RenderPass
 
-_QUAD = Mesh("quad")
-
 
 class SkyboxPass(RenderPass):
     """Draw the sky first, behind everything, with depth test and depth writes off.
@@ -24,6 +22,10 @@ class SkyboxPass(RenderPass):
     before = ("terrain", "water")
     query = (Skybox,)
     programs = ("skybox",)
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._quad = Mesh("quad")
 
     def render(self, frame: Frame) -> None:
         skyboxes = list(frame.world.query_one(Skybox))
@@ -39,6 +41,6 @@ class SkyboxPass(RenderPass):
         # The sky is infinitely far: it must neither hide nor be hidden by depth.
         frame.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
         frame.target.depth_mask = False
-        resources.vertex_array(_QUAD, "skybox").render(moderngl.TRIANGLE_STRIP)
+        resources.vertex_array(self._quad, "skybox").render(moderngl.TRIANGLE_STRIP)
         frame.target.depth_mask = True
         frame.ctx.enable(moderngl.DEPTH_TEST)
