@@ -147,3 +147,38 @@ class Water:
 
     repeat: float = 10.0
     flow_degrees_per_second: float = 1.0
+
+
+@dataclass
+class Reflective:
+    """Marks a mesh drawn as a pure cube-map mirror (or a portal) by the reflective pass.
+
+    The cube map is the material's ``u_cube``, so a mirror can show a different sky than
+    the background. ``mode`` is ``reflect`` (look along reflect(), a mirror or chrome) or
+    ``portal`` (look straight through, a window into another sky). ``tint`` multiplies it.
+    """
+
+    mode: str = "reflect"
+    tint: tuple[float, float, float] = (1.0, 1.0, 1.0)
+
+    def __post_init__(self) -> None:
+        self.tint = tuple(float(c) for c in self.tint)  # type: ignore[assignment]
+
+
+@dataclass
+class PassSettings:
+    """Settings a scene gives one render pass by name (a plugin's knobs, for instance).
+
+    A pass reads the first entity whose ``pass_name`` is its own; values are plain numbers,
+    booleans, strings or lists of numbers, so scene files can carry them.
+    """
+
+    pass_name: str
+    values: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class Prefab:
+    """The scene template an entity was made from; saving writes only what differs."""
+
+    name: str

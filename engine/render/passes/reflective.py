@@ -1,0 +1,30 @@
+"""ReflectivePass: meshes drawn as pure cube-map mirrors or portals (no texture, no flow)."""
+
+from __future__ import annotations
+
+from engine.components import Material, Mesh, Reflective, Transform
+from engine.render.binding import draw_mesh, scene_lights, set_uniform
+from engine.render.frame import Frame
+from engine.render.pass_base import RenderPass
+
+
+class ReflectivePass(RenderPass):
+    """Draw Reflective entities opaque, after the terrain and before translucent water.
+
+    Each samples its own material's ``u_cube``, so a mirror can show another sky than the
+    background (the tutorial's Further Work 2); lights add specular highlights only.
+    """
+
+    name = "reflective"
+    after = ("skybox", "terrain")
+    before = ("water",)
+    query = (Transform, Mesh, Material, Reflective)
+    programs = ("reflective",)
+
+    def render(self, frame: Frame) -> None:
+        lights = scene_lights(frame)
+        for _, (transform, mesh, material, reflective) in frame.world.query(*self.query):
+            program = frame.resources.program(material.program)
+            set_uniform(program, "u_tint", reflective.tint)
+            set_uniform(program, "u_portal", 1 if reflective.mode == "portal" else 0)
+            draw_mesh(frame, transform.matrix(), mesh, material, lights)

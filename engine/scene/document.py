@@ -1,0 +1,108 @@
+"""A loaded scene: checked entity definitions, prefabs, resources and the pass order.
+
+A :class:`Scene` is data only (no GL, no world): :meth:`Scene.instantiate` turns it into
+entities, :func:`engine.scene.saver.scene_from_world` turns a world back into one. Values are
+canonical (plain floats, lists and dicts) and never mutated once loaded, so definitions
+may share them; building a component always copies.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from engine.components import Name, Prefab
+from engine.errors import SceneError
+from engine.resources.finder import AssetFinder
+from engine.scene.schema import COMPONENTS
+from engine.world import World
+
+ComponentValues = dict[str, dict[str, Any]]  # table key -> field -> canonical value
+
+SCENE_VERSION = 1
+
+
+@dataclass
+class Resources:
+    """What a scene loads before its first frame, so a broken asset fails at load time."""
+
+    textures: list[str] = field(default_factory=list)
+    cubemaps: list[str] = field(default_factory=list)
+    heightmaps: list[str] = field(default_factory=list)
+    shaders: list[str] = field(default_factory=list)
+
+    def as_dict(self) -> dict[str, list[str]]:
+        return {
+            "textures": list(self.textures),
+            "cubemaps": list(self.cubemaps),
+            "heightmaps": list(self.heightmaps),
+            "shaders": list(self.shaders),
+        }
+
+
+@dataclass
+class EntityDef:
+    """One entity of a scene: its name, the prefab it came from, its component values.
+
+    ``components`` is complete: the prefab's tables merged with the entity's overrides,
+    defaults filled in, minus any prefab component the entity set to ``false``.
+    """
+
+    name: str
+    components: ComponentValues
+    prefab: str | None = None
+
+    def build(self) -> list[Any]:
+        """Fresh component objects, the Name (and Prefab) first."""
+        built: list[Any] = [Name(self.name)]
+        if self.prefab is not None:
+            built.append(Prefab(self.prefab))
+        built += [COMPONENTS[key].make(values) for key, values in self.components.items()]
+        return built
+
+
+@dataclass
+class Scene:
+    """A scene document: checked, complete, ready to instantiate or save."""
+
+    name: str = "untitled"
+    entities: list[EntityDef] = field(default_factory=list)
+    prefabs: dict[str, ComponentValues] = field(default_factory=dict)
+    passes: list[str] | None = None  # None: every registered pass, in constraint order
+    resources: Resources = field(default_factory=Resources)
+    description: str = ""
+    path: Path | None = None
+    asset_roots: list[Path] = field(default_factory=list)
+
+    def entity(self, name: str) -> EntityDef:
+        for definition in self.entities:
+            if definition.name == name:
+                return definition
+        raise SceneError(f"scene {self.name!r} has no entity named {name!r}")
+
+    def names(self) -> list[str]:
+        return [d.name for d in self.entities]
+
+    def instantiate(self, world: World) -> dict[str, int]:
+        """Create every entity in ``world``; returns entity ids by name."""
+        return {d.name: world.create_entity(*d.build()) for d in self.entities}
+
+    def finder(self) -> AssetFinder:
+        """An asset finder over this scene's folder and its asset roots (for rendering)."""
+        if not self.asset_roots:
+            raise SceneError(f"scene {self.name!r} has no asset roots to find its files in")
+        return AssetFinder(self.asset_roots)
+
+
+def asset_roots_for(path: Path | None, roots: Sequence[Path]) -> list[Path]:
+    """The scene's own folder first (paths relative to the file), then the asset roots."""
+    found: list[Path] = []
+    if path is not None:
+        found.append(Path(path).resolve().parent)
+    for root in roots:
+        resolved = Path(root).resolve()
+        if resolved not in found:
+            found.append(resolved)
+    return found

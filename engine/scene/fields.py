@@ -1,0 +1,439 @@
+"""Value types of scene-file fields: each checks one TOML value and turns it canonical.
+
+A field type knows what it expects (said in words, for error messages), turns a TOML
+value into its canonical form (plain floats, lists, dicts: what a TOML writer takes), and
+turns a component's value (numpy arrays, tuples) back into that form for saving. Checking
+and saving share these types, so a saved scene always loads.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import re
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import PurePosixPath
+from typing import Any
+
+import numpy as np
+
+UNIFORM_NAME = re.compile(r"^u_[A-Za-z0-9_]{1,62}$")
+IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]{0,63}$")
+MAX_TEXT = 256
+
+
+class Invalid(Exception):
+    """One value is wrong; the loader adds the file, entity and field path around it."""
+
+    def __init__(
+        self,
+        expected: str,
+        found: Any = None,
+        *,
+        subpath: Sequence[str | int] = (),
+        suggestion: str | None = None,
+        found_text: str | None = None,
+    ) -> None:
+        super().__init__(expected)
+        self.expected = expected
+        self.found = found_text if found_text is not None else describe(found)
+        self.subpath = tuple(subpath)
+        self.suggestion = suggestion
+
+
+def describe(value: Any) -> str:
+    """A short description of a TOML value, for the "found ..." half of a message."""
+    if isinstance(value, bool):
+        return f"{str(value).lower()} (a boolean)"
+    if isinstance(value, int):
+        return f"{value} (an integer)"
+    if isinstance(value, float):
+        return f"{value!r} (a number)"
+    if isinstance(value, str):
+        text = value if len(value) <= 40 else value[:37] + "..."
+        return f"{text!r} (text)"
+    if isinstance(value, Mapping):
+        keys = ", ".join(list(map(str, value))[:4])
+        return f"a table with keys {{{keys}}}" if value else "an empty table"
+    if isinstance(value, (list, tuple)):
+        return f"an array of {len(value)}"
+    return type(value).__name__
+
+
+def suggest(name: str, known: Iterable[str]) -> str | None:
+    """The nearest known name, if one is close enough to be a typo."""
+    close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
+    return close[0] if close else None
+
+
+def short_float(value: float) -> float:
+    """The shortest decimal that reads back as the same float32 (0.9, not 0.8999999761...)."""
+    return float(str(np.float32(value)))
+
+
+class FieldType:
+    """Base: ``expected`` in words, ``parse`` a TOML value, ``dump`` a component value."""
+
+    expected = "a value"
+
+    def parse(self, value: Any) -> Any:
+        raise NotImplementedError
+
+    def dump(self, value: Any) -> Any:
+        return value
+
+    def assets(self, value: Any) -> list[tuple[str, str, tuple[str, ...]]]:
+        """``(kind, path, subpath)`` for every asset this value names; none by default."""
+        return []
+
+
+def _number(value: Any) -> float | int:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise Invalid("a number", value)
+    if isinstance(value, float) and not math.isfinite(value):
+        raise Invalid("a finite number", value)
+    return value
+
+
+@dataclass(frozen=True)
+class Number(FieldType):
+    """A finite number, optionally bounded; ``integer`` asks for a whole number."""
+
+    minimum: float | None = None
+    maximum: float | None = None
+    above: float | None = None  # exclusive lower bound
+    integer: bool = False
+
+    @property
+    def expected(self) -> str:  # type: ignore[override]
+        noun = "a whole number" if self.integer else "a number"
+        if self.minimum is not None and self.maximum is not None:
+            return f"{noun} from {_fmt(self.minimum)} to {_fmt(self.maximum)}"
+        if self.above is not None:
+            return f"{noun} greater than {_fmt(self.above)}"
+        if self.minimum is not None:
+            return f"{noun} of at least {_fmt(self.minimum)}"
+        if self.maximum is not None:
+            return f"{noun} of at most {_fmt(self.maximum)}"
+        return noun
+
+    def parse(self, value: Any) -> float | int:
+        try:
+            number = _number(value)
+        except Invalid:
+            raise Invalid(self.expected, value) from None
+        if self.integer and not isinstance(number, int):
+            if not float(number).is_integer():
+                raise Invalid(self.expected, value)
+            number = int(number)
+        if (
+            (self.minimum is not None and number < self.minimum)
+            or (self.maximum is not None and number > self.maximum)
+            or (self.above is not None and number <= self.above)
+        ):
+            raise Invalid(self.expected, value)
+        return int(number) if self.integer else float(number)
+
+    def dump(self, value: Any) -> float | int:
+        return int(value) if self.integer else float(value)
+
+
+def _fmt(number: float) -> str:
+    return str(int(number)) if float(number).is_integer() else str(number)
+
+
+@dataclass(frozen=True)
+class Boolean(FieldType):
+    expected = "true or false"
+
+    def parse(self, value: Any) -> bool:
+        if not isinstance(value, bool):
+            raise Invalid(self.expected, value)
+        return value
+
+    def dump(self, value: Any) -> bool:
+        return bool(value)
+
+
+@dataclass(frozen=True)
+class Text(FieldType):
+    """A string; ``choices`` limits it to a set (with a suggestion), ``pattern`` to a form."""
+
+    choices: tuple[str, ...] = ()
+    pattern: re.Pattern[str] | None = None
+    pattern_words: str = ""
+
+    @property
+    def expected(self) -> str:  # type: ignore[override]
+        if self.choices:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        return self.pattern_words or "text"
+
+    def parse(self, value: Any) -> str:
+        if not isinstance(value, str):
+            raise Invalid(self.expected, value)
+        if self.choices and value not in self.choices:
+            raise Invalid(self.expected, value, suggestion=suggest(value, self.choices))
+        if self.pattern is not None and not self.pattern.match(value):
+            raise Invalid(self.expected, value)
+        if len(value) > MAX_TEXT:
+            raise Invalid(f"text of at most {MAX_TEXT} characters", value)
+        return value
+
+    def dump(self, value: Any) -> str:
+        return str(value)
+
+
+@dataclass(frozen=True)
+class Vector(FieldType):
+    """``size`` finite numbers; optional bounds; ``nonzero`` rejects 0 (a flat scale)."""
+
+    size: int = 3
+    minimum: float | None = None
+    maximum: float | None = None
+    nonzero: bool = False
+
+    @property
+    def expected(self) -> str:  # type: ignore[override]
+        text = f"an array of {self.size} numbers"
+        if self.minimum is not None and self.maximum is not None:
+            text += f", each from {_fmt(self.minimum)} to {_fmt(self.maximum)}"
+        if self.nonzero:
+            text += ", none of them 0"
+        return text
+
+    def parse(self, value: Any) -> list[float]:
+        if not isinstance(value, list) or len(value) != self.size:
+            raise Invalid(self.expected, value)
+        out: list[float] = []
+        for i, item in enumerate(value):
+            try:
+                number = float(_number(item))
+            except Invalid:
+                raise Invalid(self.expected, item, subpath=(i,)) from None
+            if (
+                (self.minimum is not None and number < self.minimum)
+                or (self.maximum is not None and number > self.maximum)
+                or (self.nonzero and number == 0.0)
+            ):
+                raise Invalid(self.expected, item, subpath=(i,))
+            out.append(number)
+        return out
+
+    def dump(self, value: Any) -> list[float]:
+        array = np.asarray(value)
+        if array.dtype == np.float32:
+            return [short_float(v) for v in array.reshape(-1)]
+        return [float(v) for v in array.reshape(-1)]
+
+
+@dataclass(frozen=True)
+class Matrix4(FieldType):
+    """A 4x4 matrix written as four rows of four numbers (rows as you read them)."""
+
+    expected = "four rows of four numbers"
+
+    def parse(self, value: Any) -> list[list[float]]:
+        row = Vector(4)
+        if not isinstance(value, list) or len(value) != 4:
+            raise Invalid(self.expected, value)
+        rows: list[list[float]] = []
+        for i, item in enumerate(value):
+            try:
+                rows.append(row.parse(item))
+            except Invalid as exc:
+                raise Invalid(
+                    self.expected, None, subpath=(i, *exc.subpath), found_text=exc.found
+                ) from None
+        return rows
+
+    def dump(self, value: Any) -> list[list[float]]:
+        array = np.asarray(value, dtype=np.float32).reshape(4, 4)
+        return [[short_float(v) for v in row] for row in array]
+
+
+def check_asset_path(value: Any, what: str) -> str:
+    """Reject absolute paths and ``..`` before anything touches the disk."""
+    if not isinstance(value, str) or not value:
+        raise Invalid(f"a relative path to {what}", value)
+    if "\x00" in value or len(value) > MAX_TEXT:
+        raise Invalid(f"a relative path to {what}", value)
+    text = value.replace("\\", "/")
+    path = PurePosixPath(text)
+    if path.is_absolute() or (len(text) > 1 and text[1] == ":"):
+        raise Invalid(f"a path relative to the scene or the asset roots (to {what})", value)
+    if ".." in path.parts:
+        raise Invalid(f"a path inside the asset roots (no '..') to {what}", value)
+    return value
+
+
+ASSET_WORDS = {
+    "texture": "an image file",
+    "cubemap": "a cube-map folder (px nx py ny pz nz)",
+    "heightmap": "a heightmap file (.raw or grayscale .png)",
+}
+
+
+@dataclass(frozen=True)
+class Asset(FieldType):
+    """A path to an asset; whether it exists is checked by the loader with the finder."""
+
+    kind: str = "texture"
+
+    @property
+    def expected(self) -> str:  # type: ignore[override]
+        return f"a relative path to {ASSET_WORDS[self.kind]}"
+
+    def parse(self, value: Any) -> str:
+        return check_asset_path(value, ASSET_WORDS[self.kind])
+
+    def assets(self, value: Any) -> list[tuple[str, str, tuple[str, ...]]]:
+        return [(self.kind, value, ())] if value else []
+
+
+@dataclass(frozen=True)
+class OptionalAsset(Asset):
+    """An asset path that may be left out (``""`` in a saved file means none)."""
+
+    def parse(self, value: Any) -> str:
+        if value == "":
+            return ""
+        return super().parse(value)
+
+    def dump(self, value: Any) -> str:
+        return value or ""
+
+
+@dataclass(frozen=True)
+class AssetMap(FieldType):
+    """A table from sampler uniform (``u_...``) to an asset path."""
+
+    kind: str = "texture"
+
+    @property
+    def expected(self) -> str:  # type: ignore[override]
+        return f"a table from sampler names (u_...) to {ASSET_WORDS[self.kind]} paths"
+
+    def parse(self, value: Any) -> dict[str, str]:
+        if not isinstance(value, dict):
+            raise Invalid(self.expected, value)
+        out: dict[str, str] = {}
+        for key, path in value.items():
+            if not UNIFORM_NAME.match(key):
+                raise Invalid("a sampler name like u_diffuse", key, subpath=(key,))
+            try:
+                out[key] = check_asset_path(path, ASSET_WORDS[self.kind])
+            except Invalid as exc:
+                raise Invalid(exc.expected, path, subpath=(key,)) from None
+        return out
+
+    def dump(self, value: Any) -> dict[str, str]:
+        return {str(k): str(v) for k, v in value.items()}
+
+    def assets(self, value: Any) -> list[tuple[str, str, tuple[str, ...]]]:
+        return [(self.kind, path, (key,)) for key, path in value.items()]
+
+
+UNIFORM_SIZES = (1, 2, 3, 4, 9, 16)
+
+
+def _uniform_value(value: Any) -> Any:
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, (int, float)):
+        return _number(value)
+    if isinstance(value, list) and len(value) in UNIFORM_SIZES:
+        return [float(_number(v)) for v in value]
+    raise Invalid("a number, true/false, or an array of 1-4, 9 or 16 numbers", value)
+
+
+@dataclass(frozen=True)
+class Uniforms(FieldType):
+    """Shader uniforms: ``u_name = number | bool | [numbers]``."""
+
+    expected = "a table of uniforms (u_name = number, true/false or array of numbers)"
+
+    def parse(self, value: Any) -> dict[str, Any]:
+        if not isinstance(value, dict):
+            raise Invalid(self.expected, value)
+        out: dict[str, Any] = {}
+        for key, item in value.items():
+            if not UNIFORM_NAME.match(key):
+                raise Invalid("a uniform name like u_shininess", key, subpath=(key,))
+            try:
+                out[key] = _uniform_value(item)
+            except Invalid as exc:
+                raise Invalid(exc.expected, item, subpath=(key,)) from None
+        return out
+
+    def dump(self, value: Any) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for key, item in value.items():
+            if isinstance(item, (bool, np.bool_)):
+                out[key] = bool(item)
+            elif isinstance(item, (int, np.integer)):
+                out[key] = int(item)
+            elif isinstance(item, (float, np.floating)):
+                out[key] = float(item)
+            else:
+                out[key] = Vector(np.asarray(item).size).dump(item)
+        return out
+
+
+@dataclass(frozen=True)
+class Settings(FieldType):
+    """Free settings for a pass: names to numbers, booleans, text or arrays of numbers."""
+
+    expected = "a table of settings (name = number, true/false, text or array of numbers)"
+
+    def parse(self, value: Any) -> dict[str, Any]:
+        if not isinstance(value, dict):
+            raise Invalid(self.expected, value)
+        out: dict[str, Any] = {}
+        for key, item in value.items():
+            if not IDENTIFIER.match(key):
+                raise Invalid("a setting name (letters, digits, _ and -)", key, subpath=(key,))
+            if isinstance(item, str):
+                out[key] = Text().parse(item)
+                continue
+            try:
+                if isinstance(item, list):
+                    if not 1 <= len(item) <= 16:
+                        raise Invalid("an array of 1 to 16 numbers", item)
+                    out[key] = [float(_number(v)) for v in item]
+                else:
+                    out[key] = _uniform_value(item)
+            except Invalid:
+                raise Invalid(self.expected, item, subpath=(key,)) from None
+        return out
+
+    def dump(self, value: Any) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for key, item in value.items():
+            if isinstance(item, str):
+                out[key] = item
+            else:
+                out[key] = Uniforms().dump({key: item})[key]
+        return out
+
+
+@dataclass(frozen=True)
+class Params(FieldType):
+    """Mesh builder parameters: names to numbers; which names depends on the mesh kind."""
+
+    expected = "a table of numbers"
+
+    def parse(self, value: Any) -> dict[str, float]:
+        if not isinstance(value, dict):
+            raise Invalid(self.expected, value)
+        out: dict[str, float] = {}
+        for key, item in value.items():
+            try:
+                out[key] = float(_number(item))
+            except Invalid:
+                raise Invalid("a number", item, subpath=(key,)) from None
+        return out
+
+    def dump(self, value: Any) -> dict[str, float]:
+        return {str(k): float(v) for k, v in value.items()}

@@ -1,0 +1,692 @@
+"""Read a TOML scene file into a checked :class:`~engine.scene.document.Scene`.
+
+Scene files are shared between people, so reading one never runs code: TOML is parsed by
+the standard library, every value is checked against :mod:`engine.scene.schema`, asset
+paths must stay inside the scene's folder and the asset roots, and pass names are only
+matched against the registered ``tarn.render_passes`` entry points (nothing is imported
+here). Every problem in a file is collected and raised together as one
+:class:`~engine.scene.errors.SceneLoadError` naming the file, line, entity and field.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import re
+import tomllib
+from collections.abc import Collection, Sequence
+from dataclasses import dataclass
+from importlib.metadata import entry_points
+from pathlib import Path
+from typing import Any
+
+from engine.errors import ResourceError
+from engine.math3d import CUBE_FACE_NAMES
+from engine.resources.finder import AssetFinder
+from engine.resources.images import IMAGE_SUFFIXES
+from engine.scene.document import (
+    SCENE_VERSION,
+    ComponentValues,
+    EntityDef,
+    Resources,
+    Scene,
+    asset_roots_for,
+)
+from engine.scene.errors import Problem, SceneLoadError, SceneSyntaxError
+from engine.scene.fields import (
+    ASSET_WORDS,
+    IDENTIFIER,
+    MAX_TEXT,
+    Invalid,
+    check_asset_path,
+    describe,
+    suggest,
+)
+from engine.scene.schema import COMPONENTS, ENTITY_KEYS, ComponentSpec
+
+log = logging.getLogger(__name__)
+
+PASS_GROUP = "tarn.render_passes"  # engine.render.pipeline.ENTRY_POINT_GROUP
+TOP_KEYS = ("scene", "resources", "prefabs", "entities")
+SCENE_KEYS = ("name", "description", "version", "passes")
+RESOURCE_KINDS = {
+    "textures": "texture",
+    "cubemaps": "cubemap",
+    "heightmaps": "heightmap",
+    "shaders": "shader",
+}
+# What each drawn marker needs besides itself, and the sampler its shader reads.
+CUBE_SAMPLER = {"water": "u_cube", "reflective": "u_cube"}
+_SYNTAX_WHERE = re.compile(r"\(at line (\d+), column (\d+)\)$")
+_ENTITY_HEADER = re.compile(r"^\s*\[\[\s*entities\s*\]\]")
+_ANY_HEADER = re.compile(r"^\s*\[")
+
+
+def registered_pass_names() -> list[str]:
+    """Names in the render-pass entry-point group, read from metadata without importing."""
+    return sorted({ep.name for ep in entry_points(group=PASS_GROUP)})
+
+
+@dataclass
+class SceneLoader:
+    """Loads scene files against fixed asset roots, shader roots and known pass names.
+
+    ``passes`` None means the installed entry points; ``check_assets`` False skips the
+    disk checks (for tools that only rewrite documents).
+    """
+
+    asset_roots: Sequence[Path] = ()
+    shader_roots: Sequence[Path] = ()
+    passes: Collection[str] | None = None
+    check_assets: bool = True
+
+    def load(self, path: str | Path) -> Scene:
+        path = Path(path)
+        try:
+            data = path.read_bytes()
+        except OSError as exc:
+            problem = Problem("", "", "a readable scene file", str(path), detail=exc.strerror or "")
+            raise SceneLoadError(path, [problem]) from None
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            line = data[: exc.start].count(b"\n") + 1
+            problem = Problem("", "", "UTF-8 text", f"byte 0x{data[exc.start]:02x}", line=line)
+            raise SceneSyntaxError(path, [problem]) from None
+        return self.loads(text, source=str(path), path=path)
+
+    def loads(self, text: str, source: str = "<string>", path: Path | None = None) -> Scene:
+        """Load from TOML text; ``path`` (if any) is the file whose folder paths start from."""
+        return _Load(self, text, source, path).run()
+
+
+def load_scene(
+    path: str | Path,
+    *,
+    asset_roots: Sequence[Path] = (),
+    shader_roots: Sequence[Path] = (),
+    passes: Collection[str] | None = None,
+) -> Scene:
+    """Load and check one scene file; raises SceneLoadError listing every problem."""
+    return SceneLoader(asset_roots, shader_roots, passes).load(path)
+
+
+def loads_scene(
+    text: str,
+    *,
+    source: str = "<string>",
+    path: Path | None = None,
+    asset_roots: Sequence[Path] = (),
+    shader_roots: Sequence[Path] = (),
+    passes: Collection[str] | None = None,
+) -> Scene:
+    return SceneLoader(asset_roots, shader_roots, passes).loads(text, source, path)
+
+
+class _Load:
+    """The state of one load: the text (for line numbers), problems, asset look-ups."""
+
+    def __init__(self, loader: SceneLoader, text: str, source: str, path: Path | None) -> None:
+        self.loader = loader
+        self.text = text
+        self.source = source
+        self.path = path
+        self.roots = asset_roots_for(path, loader.asset_roots)
+        self.finder = AssetFinder(self.roots) if self.roots else None
+        self.problems: list[Problem] = []
+        self._asset_cache: dict[tuple[str, str], str | None] = {}
+        self._lines: list[str] | None = None
+        self._entity_lines: list[int] | None = None
+        self._programs: set[str] | None = None
+
+    # ---- the document ----------------------------------------------------------------
+
+    def run(self) -> Scene:
+        try:
+            doc = tomllib.loads(self.text)
+        except tomllib.TOMLDecodeError as exc:
+            raise self._syntax_error(exc) from None
+        for key in doc:
+            if key not in TOP_KEYS:
+                self.add(
+                    "",
+                    key,
+                    "a top-level table (" + ", ".join(TOP_KEYS) + ")",
+                    key,
+                    suggest(key, TOP_KEYS),
+                    line=self._key_line(0, None, key),
+                )
+        scene = Scene(path=self.path, asset_roots=self.roots)
+        self._scene_table(doc.get("scene", {}), scene)
+        scene.resources = self._resources(doc.get("resources", {}))
+        scene.prefabs = self._prefabs(doc.get("prefabs", {}))
+        scene.entities = self._entities(doc.get("entities", []), scene.prefabs)
+        if self.problems:
+            raise SceneLoadError(self.source, self.problems)
+        log.debug("loaded scene %s: %d entities", self.source, len(scene.entities))
+        return scene
+
+    def _syntax_error(self, exc: tomllib.TOMLDecodeError) -> SceneSyntaxError:
+        message = str(exc)
+        match = _SYNTAX_WHERE.search(message)
+        if match:
+            line, column = int(match.group(1)), int(match.group(2))
+            message = message[: match.start()].strip()
+        else:  # "(at end of document)"
+            lines = self.text.splitlines() or [""]
+            line, column = len(lines), len(lines[-1]) + 1
+            message = message.replace("(at end of document)", "at the end of the file").strip()
+        source_line = self._line_text(line).strip()
+        detail = f"TOML syntax error: {message}"
+        if source_line:
+            detail += f" in {source_line[:60]!r}"
+        problem = Problem("", "", "", "", line=line, column=column, detail=detail)
+        return SceneSyntaxError(self.source, [problem])
+
+    def _scene_table(self, table: Any, scene: Scene) -> None:
+        if not isinstance(table, dict):
+            self.add("scene", "", "a [scene] table", describe(table))
+            return
+        for key, value in table.items():
+            line = self._key_line(0, None, key)
+            if key not in SCENE_KEYS:
+                self.add(
+                    "scene",
+                    key,
+                    "a scene setting (" + ", ".join(SCENE_KEYS) + ")",
+                    repr(key),
+                    suggest(key, SCENE_KEYS),
+                    line=line,
+                )
+            elif key in ("name", "description"):
+                if not isinstance(value, str) or len(value) > MAX_TEXT * 4:
+                    self.add("scene", key, "text", describe(value), line=line)
+                else:
+                    setattr(scene, key, value)
+            elif key == "version":
+                if value != SCENE_VERSION or isinstance(value, bool):
+                    self.add(
+                        "scene",
+                        key,
+                        f"{SCENE_VERSION} (the only scene format so far)",
+                        describe(value),
+                        line=line,
+                    )
+            elif key == "passes":
+                scene.passes = self._passes(value, line)
+
+    def _passes(self, value: Any, line: int | None) -> list[str] | None:
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            self.add("scene", "passes", "an array of render-pass names", describe(value), line=line)
+            return None
+        known = registered_pass_names() if self.loader.passes is None else list(self.loader.passes)
+        seen: set[str] = set()
+        for i, name in enumerate(value):
+            if name not in known:
+                self.add(
+                    "scene",
+                    f"passes[{i}]",
+                    "a registered render pass",
+                    repr(name),
+                    suggest(name, known),
+                    line=line,
+                    detail="installed: "
+                    + (", ".join(sorted(known)) or "none")
+                    + "; a plugin pass must be installed (pip install) to be named",
+                )
+            elif name in seen:
+                self.add(
+                    "scene",
+                    f"passes[{i}]",
+                    "each pass once",
+                    repr(name),
+                    line=line,
+                    detail="named twice",
+                )
+            seen.add(name)
+        return list(value)
+
+    def _resources(self, table: Any) -> Resources:
+        resources = Resources()
+        if not isinstance(table, dict):
+            self.add("resources", "", "a [resources] table", describe(table))
+            return resources
+        for key, value in table.items():
+            line = self._key_line(0, None, key)
+            kind = RESOURCE_KINDS.get(key)
+            if kind is None:
+                self.add(
+                    "resources",
+                    key,
+                    "a resource list (" + ", ".join(RESOURCE_KINDS) + ")",
+                    repr(key),
+                    suggest(key, RESOURCE_KINDS),
+                    line=line,
+                )
+                continue
+            if not isinstance(value, list):
+                self.add("resources", key, f"an array of {key}", describe(value), line=line)
+                continue
+            names: list[str] = getattr(resources, key)
+            for i, item in enumerate(value):
+                where = f"{key}[{i}]"
+                if kind == "shader":
+                    self._check_program("resources", where, item, line)
+                else:
+                    try:
+                        check_asset_path(item, ASSET_WORDS[kind])
+                    except Invalid as exc:
+                        self.add("resources", where, exc.expected, exc.found, line=line)
+                        continue
+                    self._check_asset("resources", where, kind, item, line)
+                if isinstance(item, str):
+                    names.append(item)
+        return resources
+
+    # ---- prefabs and entities --------------------------------------------------------
+
+    def _prefabs(self, table: Any) -> dict[str, ComponentValues]:
+        prefabs: dict[str, ComponentValues] = {}
+        if not isinstance(table, dict):
+            self.add("prefabs", "", "a [prefabs] table of named templates", describe(table))
+            return prefabs
+        for name, body in table.items():
+            where = f"prefab {name!r}"
+            line = self._prefab_line(name)
+            if not IDENTIFIER.match(name):
+                self.add(
+                    where, "", "a prefab name (letters, digits, _ and -)", repr(name), line=line
+                )
+                continue
+            if not isinstance(body, dict):
+                self.add(where, "", "a table of components", describe(body), line=line)
+                continue
+            components: ComponentValues = {}
+            for key, value in body.items():
+                spec = self._spec(where, key, line, in_prefab=True)
+                if spec is None:
+                    continue
+                values = self._component(where, spec, value, None, line)
+                if values is not None:
+                    components[key] = values
+            prefabs[name] = components
+        return prefabs
+
+    def _entities(self, items: Any, prefabs: dict[str, ComponentValues]) -> list[EntityDef]:
+        if not isinstance(items, list):
+            self.add("entities", "", "an array of tables ([[entities]] blocks)", describe(items))
+            return []
+        entities: list[EntityDef] = []
+        seen: dict[str, int] = {}
+        for index, table in enumerate(items):
+            definition = self._entity(index, table, prefabs, seen)
+            if definition is not None:
+                entities.append(definition)
+        return entities
+
+    def _entity(
+        self, index: int, table: Any, prefabs: dict[str, ComponentValues], seen: dict[str, int]
+    ) -> EntityDef | None:
+        if not isinstance(table, dict):
+            self.add(
+                f"entity #{index + 1}",
+                "",
+                "a table",
+                describe(table),
+                line=self._entity_line(index, None),
+            )
+            return None
+        name = table.get("name")
+        if not isinstance(name, str) or not name.strip() or len(name) > MAX_TEXT:
+            self.add(
+                f"entity #{index + 1}",
+                "name",
+                "a unique, non-empty name",
+                describe(name),
+                line=self._entity_line(index, None),
+            )
+            return None
+        where = f"entity {name!r}"
+        if name in seen:
+            self.add(
+                where,
+                "name",
+                "a name no other entity has",
+                repr(name),
+                line=self._entity_line(index, name),
+                detail=f"entity #{seen[name] + 1} already has it",
+            )
+            return None
+        seen[name] = index
+
+        prefab_name = table.get("prefab")
+        base: ComponentValues = {}
+        if prefab_name is not None:
+            if not isinstance(prefab_name, str) or prefab_name not in prefabs:
+                self.add(
+                    where,
+                    "prefab",
+                    "the name of a prefab in [prefabs]",
+                    describe(prefab_name),
+                    suggest(prefab_name, prefabs) if isinstance(prefab_name, str) else None,
+                    line=self._key_line(index, name, "prefab"),
+                    detail="defined: " + (", ".join(prefabs) or "none"),
+                )
+                return None
+            base = prefabs[prefab_name]
+
+        components = dict(base)
+        for key, value in table.items():
+            if key in ENTITY_KEYS:
+                continue
+            spec = self._spec(where, key, None, index=index, entity=name)
+            if spec is None:
+                continue
+            if value is False and key in base:  # drop the prefab's component
+                del components[key]
+                continue
+            values = self._component(
+                where, spec, value, base.get(key), None, index=index, entity=name
+            )
+            if values is not None:
+                components[key] = values
+        self._entity_rules(where, components, index, name)
+        return EntityDef(name, components, prefab_name)
+
+    def _spec(
+        self,
+        where: str,
+        key: str,
+        line: int | None,
+        *,
+        in_prefab: bool = False,
+        index: int | None = None,
+        entity: str | None = None,
+    ) -> ComponentSpec | None:
+        spec = COMPONENTS.get(key)
+        if spec is not None:
+            return spec
+        names = list(COMPONENTS) if in_prefab else [*ENTITY_KEYS, *COMPONENTS]
+        if index is not None:
+            line = self._key_line(index, entity, key)
+        self.add(
+            where,
+            key,
+            "a component (" + ", ".join(names) + ")",
+            repr(key),
+            suggest(key, names),
+            line=line,
+        )
+        return None
+
+    def _component(
+        self,
+        where: str,
+        spec: ComponentSpec,
+        table: Any,
+        base: dict[str, Any] | None,
+        line: int | None,
+        *,
+        index: int | None = None,
+        entity: str | None = None,
+    ) -> dict[str, Any] | None:
+        """Check one component table; merge it over ``base`` (a prefab's) or the defaults."""
+
+        def where_line(key: str) -> int | None:
+            return self._key_line(index, entity, key) if index is not None else line
+
+        if not isinstance(table, dict):
+            hint = " (or false, to drop the prefab's)" if base is not None else ""
+            self.add(
+                where,
+                spec.key,
+                f"a table of {spec.key} fields{hint}",
+                describe(table),
+                line=where_line(spec.key),
+            )
+            return None
+        values = dict(base) if base is not None else spec.defaults()
+        ok = True
+        failed: set[str] = set()
+        for key, raw in table.items():
+            field = spec.by_key.get(key)
+            if field is None:
+                names = ", ".join(spec.by_key) or "no fields"
+                self.add(
+                    where,
+                    f"{spec.key}.{key}",
+                    f"a field of {spec.key} ({names})",
+                    repr(key),
+                    suggest(key, spec.by_key),
+                    line=where_line(key),
+                )
+                ok = False
+                continue
+            try:
+                values[key] = parsed = field.type.parse(raw)
+            except Invalid as exc:
+                self._invalid(where, f"{spec.key}.{key}", exc, where_line(key))
+                failed.add(key)
+                continue
+            for kind, path, sub in field.type.assets(parsed):
+                self._check_asset(
+                    where,
+                    _dotted(spec.key, key, *sub),
+                    kind,
+                    path,
+                    where_line(sub[-1] if sub else key),
+                )
+            if key == "program":
+                self._check_program(where, f"{spec.key}.program", parsed, where_line(key))
+        missing = [k for k in spec.required() if k not in values and k not in failed]
+        for key in missing:
+            self.add(
+                where,
+                f"{spec.key}.{key}",
+                f"a {key} ({spec.by_key[key].type.expected})",
+                "nothing",
+                line=where_line(spec.key),
+            )
+        if not ok or failed or missing:
+            return None
+        if spec.check is not None:
+            try:
+                spec.check(values)
+            except Invalid as exc:
+                self._invalid(
+                    where,
+                    spec.key,
+                    exc,
+                    where_line(str(exc.subpath[0])) if exc.subpath else where_line(spec.key),
+                )
+                return None
+        return values
+
+    def _entity_rules(self, where: str, components: ComponentValues, index: int, name: str) -> None:
+        """Cross-component rules: a marker is drawn only with everything its pass queries."""
+        for key in components:
+            spec = COMPONENTS[key]
+            for needed in spec.requires:
+                if needed not in components:
+                    self.add(
+                        where,
+                        needed,
+                        f"a {needed} table: a {key} entity is drawn from "
+                        + ", ".join((*spec.requires, key)),
+                        "none",
+                        line=self._entity_line(index, name),
+                    )
+            sampler = CUBE_SAMPLER.get(key)
+            material = components.get("material")
+            if sampler and material is not None and sampler not in material["cubemaps"]:
+                self.add(
+                    where,
+                    f"material.cubemaps.{sampler}",
+                    f"a cube map for {sampler}: the {key} pass reflects it",
+                    "none",
+                    line=self._key_line(index, name, "cubemaps"),
+                )
+
+    # ---- assets, programs ------------------------------------------------------------
+
+    def _check_asset(self, where: str, field: str, kind: str, path: str, line: int | None) -> None:
+        if not self.loader.check_assets:
+            return
+        key = (kind, path)
+        if key not in self._asset_cache:
+            self._asset_cache[key] = self._asset_problem(kind, path)
+        problem = self._asset_cache[key]
+        if problem is not None:
+            self.add(
+                where,
+                field,
+                "an existing " + ASSET_WORDS[kind].removeprefix("a ").removeprefix("an "),
+                repr(path),
+                self._near_asset(path),
+                line=line,
+                detail=problem,
+            )
+
+    def _asset_problem(self, kind: str, path: str) -> str | None:
+        if self.finder is None:
+            return "no asset roots were given to look in"
+        try:
+            if kind == "cubemap":
+                folder = path.rstrip("/")
+                for face in CUBE_FACE_NAMES:
+                    self.finder.find_any(f"{folder}/{face}", IMAGE_SUFFIXES)
+            else:
+                found = self.finder.find(path)
+                if not found.is_file():
+                    return f"{found} is a folder, not a file"
+        except ResourceError as exc:
+            return str(exc)
+        except (OSError, ValueError) as exc:  # a name the file system cannot hold
+            return f"not a usable path ({exc})"
+        return None
+
+    def _near_asset(self, path: str) -> str | None:
+        """The closest existing name in the same folder, for a typo in a file name."""
+        parent, _, leaf = path.replace("\\", "/").rpartition("/")
+        names: set[str] = set()
+        for root in self.roots:
+            folder = root / parent if parent else root
+            try:
+                if folder.resolve().is_relative_to(root):
+                    names.update(os.listdir(folder))
+            except (OSError, ValueError):
+                continue
+        close = suggest(leaf, sorted(names))
+        return f"{parent}/{close}" if close and parent else close
+
+    def _check_program(self, where: str, field: str, name: Any, line: int | None) -> None:
+        if not isinstance(name, str) or not IDENTIFIER.match(name):
+            self.add(
+                where,
+                field,
+                "a shader program name (letters, digits, _, -)",
+                describe(name),
+                line=line,
+            )
+            return
+        if not self.loader.shader_roots:
+            return
+        if self._programs is None:
+            self._programs = _program_names(self.loader.shader_roots)
+        if name not in self._programs:
+            roots = ", ".join(str(Path(r)) for r in self.loader.shader_roots)
+            self.add(
+                where,
+                field,
+                "a shader program (NAME.vert and NAME.frag)",
+                repr(name),
+                suggest(name, self._programs),
+                line=line,
+                detail=f"searched: {roots}",
+            )
+
+    # ---- problems and where they are -------------------------------------------------
+
+    def add(
+        self,
+        where: str,
+        field: str,
+        expected: str,
+        found: str,
+        suggestion: str | None = None,
+        *,
+        line: int | None = None,
+        detail: str = "",
+    ) -> None:
+        self.problems.append(
+            Problem(where, field, expected, found, suggestion, line, detail=detail)
+        )
+
+    def _invalid(self, where: str, field: str, exc: Invalid, line: int | None) -> None:
+        path = _dotted(field, *exc.subpath)
+        self.add(where, path, exc.expected, exc.found, exc.suggestion, line=line)
+
+    def _line_text(self, line: int) -> str:
+        lines = self._all_lines()
+        return lines[line - 1] if 1 <= line <= len(lines) else ""
+
+    def _all_lines(self) -> list[str]:
+        if self._lines is None:
+            self._lines = self.text.splitlines()
+        return self._lines
+
+    def _entity_line(self, index: int | None, name: str | None) -> int | None:
+        """Line of the ``[[entities]]`` header of entity ``index`` (or its name line)."""
+        lines = self._all_lines()
+        if self._entity_lines is None:
+            self._entity_lines = [i + 1 for i, t in enumerate(lines) if _ENTITY_HEADER.match(t)]
+        if index is not None and index < len(self._entity_lines):
+            return self._entity_lines[index]
+        if name is not None:
+            wanted = re.compile(r"\bname\s*=\s*(['\"])" + re.escape(name) + r"\1")
+            for i, text in enumerate(lines):
+                if wanted.search(text):
+                    return i + 1
+        return None
+
+    def _key_line(self, index: int | None, name: str | None, key: str) -> int | None:
+        """The first line setting ``key`` inside an entity (or anywhere, for index 0/None)."""
+        lines = self._all_lines()
+        start = self._entity_line(index, name) if name is not None else None
+        begin = (start or 1) - 1
+        pattern = re.compile(r"(^|[\s{,.\[])(['\"]?)" + re.escape(key) + r"\2\s*(=|\]|\.)")
+        for i in range(begin, len(lines)):
+            if i > begin and start is not None and _ENTITY_HEADER.match(lines[i]):
+                break
+            if pattern.search(lines[i]):
+                return i + 1
+        return start
+
+    def _prefab_line(self, name: str) -> int | None:
+        pattern = re.compile(r"^\s*\[\s*prefabs\.(['\"]?)" + re.escape(name) + r"\1[\s\].]")
+        for i, text in enumerate(self._all_lines()):
+            if pattern.search(text):
+                return i + 1
+        return self._key_line(None, None, name)
+
+
+def _dotted(*parts: Any) -> str:
+    out = ""
+    for part in parts:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+def _program_names(roots: Sequence[Path]) -> set[str]:
+    """Programs with both stages on disk, by name."""
+    names: set[str] = set()
+    for root in roots:
+        try:
+            files = set(os.listdir(root))
+        except OSError:
+            continue
+        names |= {f[:-5] for f in files if f.endswith(".vert") and f[:-5] + ".frag" in files}
+    return names

@@ -1,0 +1,220 @@
+"""Write a world back to a TOML scene file: what the loader reads, nothing it cannot.
+
+Values go through the same schema the loader checks with, so a saved scene always loads
+and gives the same world. Entities made from a prefab keep their ``prefab`` and write only
+the fields that differ from it; other entities leave out fields at their default.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import re
+import tempfile
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from engine.components import Name, Prefab
+from engine.errors import SceneError
+from engine.scene.document import SCENE_VERSION, ComponentValues, EntityDef, Resources, Scene
+from engine.scene.schema import BY_TYPE, COMPONENT_SPECS, COMPONENTS, REQUIRED
+from engine.world import World
+
+log = logging.getLogger(__name__)
+
+_ORDER = {spec.key: i for i, spec in enumerate(COMPONENT_SPECS)}
+# One element of a multi-line array tomli_w wrote: a number, boolean, plain string or an
+# array already folded onto one line.
+_ITEM = r'[ ]*(?:"[^"\\\n]*"|\[[^\[\]\n]*\]|[^\[\]\n"{}=]+),\n'
+_MULTILINE_ARRAY = re.compile(r"\[\n((?:" + _ITEM + r")+)[ ]*\]")
+MAX_LINE = 100
+
+
+def entity_defs(world: World) -> list[EntityDef]:
+    """Every named entity of ``world`` as scene definitions, in creation order.
+
+    Components the scene format does not know (a game's runtime state) are skipped with a
+    warning; an entity without a Name, or two with the same one, is an error.
+    """
+    defs: list[EntityDef] = []
+    names: set[str] = set()
+    skipped: set[str] = set()
+    for entity in sorted(world.entities()):
+        name: str | None = None
+        prefab: str | None = None
+        components: ComponentValues = {}
+        for component in world.components_for_entity(entity):
+            kind = type(component)
+            if kind is Name:
+                name = component.value
+            elif kind is Prefab:
+                prefab = component.name
+            elif kind in BY_TYPE:
+                spec = BY_TYPE[kind]
+                components[spec.key] = spec.dump(component)
+            else:
+                skipped.add(kind.__name__)
+        if name is None:
+            raise SceneError(
+                f"entity {entity} has no Name component; every saved entity needs a unique Name"
+            )
+        if name in names:
+            raise SceneError(f"two entities are named {name!r}; scene names must be unique")
+        names.add(name)
+        ordered = dict(sorted(components.items(), key=lambda kv: _ORDER[kv[0]]))
+        defs.append(EntityDef(name, ordered, prefab))
+    if skipped:
+        log.warning("not saved (not part of the scene format): %s", ", ".join(sorted(skipped)))
+    return defs
+
+
+def world_snapshot(world: World) -> dict[str, dict[str, Any]]:
+    """Name -> prefab and canonical component values: two worlds are the same scene if equal."""
+    return {d.name: {"prefab": d.prefab, **d.components} for d in entity_defs(world)}
+
+
+def collect_resources(entities: list[EntityDef]) -> Resources:
+    """Every texture, cube map, heightmap and program the entities name, in first-use order."""
+    found: dict[str, dict[str, None]] = {k: {} for k in ("textures", "cubemaps", "heightmaps")}
+    shaders: dict[str, None] = {}
+    words = {"texture": "textures", "cubemap": "cubemaps", "heightmap": "heightmaps"}
+    for definition in entities:
+        for key, values in definition.components.items():
+            spec = COMPONENTS[key]
+            for field in spec.fields:
+                for kind, path, _ in field.type.assets(values[field.key]):
+                    found[words[kind]][path] = None
+            if key == "material":
+                shaders[values["program"]] = None
+    return Resources(
+        textures=list(found["textures"]),
+        cubemaps=list(found["cubemaps"]),
+        heightmaps=list(found["heightmaps"]),
+        shaders=list(shaders),
+    )
+
+
+def scene_from_world(world: World, like: Scene | None = None, name: str | None = None) -> Scene:
+    """A scene holding ``world``'s entities, with ``like``'s name, passes, prefabs, resources."""
+    entities = entity_defs(world)
+    if like is None:
+        return Scene(
+            name=name or "untitled", entities=entities, resources=collect_resources(entities)
+        )
+    return Scene(
+        name=name or like.name,
+        entities=entities,
+        prefabs=like.prefabs,
+        passes=None if like.passes is None else list(like.passes),
+        resources=like.resources,
+        description=like.description,
+        path=like.path,
+        asset_roots=list(like.asset_roots),
+    )
+
+
+def scene_document(scene: Scene) -> dict[str, Any]:
+    """The scene as plain TOML-ready data."""
+    header: dict[str, Any] = {"name": scene.name, "version": SCENE_VERSION}
+    if scene.description:
+        header["description"] = scene.description
+    if scene.passes is not None:
+        header["passes"] = list(scene.passes)
+    doc: dict[str, Any] = {"scene": header}
+    resources = {k: v for k, v in scene.resources.as_dict().items() if v}
+    if resources:
+        doc["resources"] = resources
+    prefabs = {name: _normalised(body) for name, body in scene.prefabs.items()}
+    if prefabs:
+        doc["prefabs"] = {
+            name: {key: _without_defaults(key, values) for key, values in body.items()}
+            for name, body in prefabs.items()
+        }
+    entities = [_entity_table(d, prefabs) for d in scene.entities]
+    if entities:
+        doc["entities"] = entities
+    return doc
+
+
+def dumps_scene(scene: Scene) -> str:
+    """TOML text for ``scene``; short arrays are folded onto one line for people to read."""
+    raw = tomli_w.dumps(scene_document(scene))
+    text = _fold_arrays(raw)
+    if tomllib.loads(text) != tomllib.loads(raw):  # folding must never change the data
+        log.warning("array folding changed the document; writing it unfolded")
+        return raw
+    return text
+
+
+def save_scene(scene: Scene, path: str | Path) -> Path:
+    """Write ``scene`` to ``path`` atomically (a watcher never sees half a file)."""
+    path = Path(path)
+    text = dumps_scene(scene)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8") as stream:
+            stream.write(text)
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def _normalised(body: ComponentValues) -> ComponentValues:
+    """Prefab values as a built component dumps them, so comparisons are exact."""
+    return {key: COMPONENTS[key].dump(COMPONENTS[key].make(v)) for key, v in body.items()}
+
+
+def _without_defaults(key: str, values: dict[str, Any]) -> dict[str, Any]:
+    spec = COMPONENTS[key]
+    return {
+        f.key: values[f.key]
+        for f in spec.fields
+        if f.default is REQUIRED or values[f.key] != f.default
+    }
+
+
+def _entity_table(definition: EntityDef, prefabs: dict[str, ComponentValues]) -> dict[str, Any]:
+    table: dict[str, Any] = {"name": definition.name}
+    base: ComponentValues = {}
+    if definition.prefab is not None:
+        if definition.prefab not in prefabs:
+            raise SceneError(
+                f"entity {definition.name!r} was made from prefab {definition.prefab!r}, "
+                "which the scene does not define"
+            )
+        table["prefab"] = definition.prefab
+        base = prefabs[definition.prefab]
+    for key, values in definition.components.items():
+        if key in base:
+            changed = {k: v for k, v in values.items() if v != base[key][k]}
+            if changed:
+                table[key] = changed
+        else:
+            table[key] = _without_defaults(key, values)
+    for key in base:
+        if key not in definition.components:
+            table[key] = False
+    return table
+
+
+def _fold_arrays(text: str) -> str:
+    """Join tomli_w's one-element-a-line arrays when the result fits on a line."""
+
+    def fold(match: re.Match[str]) -> str:
+        items = [item.strip().rstrip(",") for item in match.group(1).splitlines()]
+        joined = "[" + ", ".join(items) + "]"
+        column = match.start() - current.rfind("\n", 0, match.start()) - 1
+        return joined if column + len(joined) <= MAX_LINE else match.group(0)
+
+    while True:
+        current = text
+        folded = _MULTILINE_ARRAY.sub(fold, text)
+        if folded == text:
+            return folded
+        text = folded

@@ -1,0 +1,304 @@
+"""What a scene file may say about each component: field names, types, ranges, defaults.
+
+One table, used both to check a file and to save a world, so the two never disagree.
+Components are keyed by the TOML table name an author writes (``transform``, ``mesh``,
+``material``, ...); :data:`COMPONENTS` is the whole vocabulary.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from engine.components import (
+    Camera,
+    Light,
+    Material,
+    Mesh,
+    PassSettings,
+    Reflective,
+    Skybox,
+    Terrain,
+    Transform,
+    Water,
+)
+from engine.scene.fields import (
+    IDENTIFIER,
+    Asset,
+    AssetMap,
+    Boolean,
+    FieldType,
+    Invalid,
+    Matrix4,
+    Number,
+    OptionalAsset,
+    Params,
+    Settings,
+    Text,
+    Uniforms,
+    Vector,
+    suggest,
+)
+
+REQUIRED: Any = object()  # a field with no default: the author must give it
+
+IDENTITY = [[1.0 if i == j else 0.0 for j in range(4)] for i in range(4)]
+
+# Parameters each mesh builder understands (engine.resources.manager.build_mesh_data).
+MESH_PARAMS: dict[str, dict[str, Number]] = {
+    "quad": {},
+    "cube": {},
+    "sphere": {"segments": Number(3, 1024, integer=True), "rings": Number(2, 512, integer=True)},
+    "heightmap": {
+        "cell_size": Number(above=0.0),
+        "height_scale": Number(-1e6, 1e6),
+        "uv_scale": Number(above=0.0),
+    },
+}
+
+
+@dataclass(frozen=True)
+class Field:
+    """One field of a component table: its TOML key, the dataclass attribute, its type."""
+
+    key: str
+    type: FieldType
+    default: Any = REQUIRED
+    attribute: str = ""
+    doc: str = ""
+
+    @property
+    def attr(self) -> str:
+        return self.attribute or self.key
+
+
+Check = Callable[[dict[str, Any]], None]
+Build = Callable[[dict[str, Any]], Any]
+
+
+@dataclass(frozen=True)
+class ComponentSpec:
+    """A component's table in a scene file and how to build and dump the dataclass."""
+
+    key: str
+    cls: type
+    fields: tuple[Field, ...]
+    doc: str = ""
+    requires: tuple[str, ...] = ()  # other tables an entity needs for this one to be drawn
+    check: Check | None = None  # cross-field rules, raising Invalid with a subpath
+    build: Build | None = None  # canonical values -> component; default: cls(**values)
+    by_key: dict[str, Field] = field(default_factory=dict, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self.by_key.update({f.key: f for f in self.fields})
+
+    def defaults(self) -> dict[str, Any]:
+        return {f.key: _copy(f.default) for f in self.fields if f.default is not REQUIRED}
+
+    def required(self) -> list[str]:
+        return [f.key for f in self.fields if f.default is REQUIRED]
+
+    def make(self, values: Mapping[str, Any]) -> Any:
+        """Build the component from complete canonical values (copies; never shares)."""
+        if self.build is not None:
+            return self.build(dict(values))
+        return self.cls(**{f.attr: _copy(values[f.key]) for f in self.fields})
+
+    def dump(self, component: Any) -> dict[str, Any]:
+        """The component's canonical values: what a scene file would say to rebuild it."""
+        return {f.key: f.type.dump(getattr(component, f.attr)) for f in self.fields}
+
+
+def _copy(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _copy(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_copy(v) for v in value]
+    return value
+
+
+def _check_mesh(values: dict[str, Any]) -> None:
+    kind = values["kind"]
+    allowed = MESH_PARAMS[kind]
+    params: dict[str, float] = {}
+    for name, number in values["params"].items():
+        if name not in allowed:
+            names = ", ".join(allowed) or "none"
+            raise Invalid(
+                f"a parameter of a {kind} mesh ({names})",
+                name,
+                subpath=("params", name),
+                suggestion=suggest(name, allowed),
+            )
+        try:
+            params[name] = float(allowed[name].parse(number))
+        except Invalid as exc:
+            raise Invalid(exc.expected, number, subpath=("params", name)) from None
+    values["params"] = params  # a new dict: the old one may be a prefab's, shared
+    if kind == "heightmap" and not values["source"]:
+        raise Invalid("a heightmap file for a heightmap mesh", "", subpath=("source",))
+
+
+def _check_camera(values: dict[str, Any]) -> None:
+    if values["far"] <= values["near"]:
+        raise Invalid(
+            f"a far plane beyond the near plane ({values['near']})",
+            values["far"],
+            subpath=("far",),
+        )
+
+
+def _build_material(values: dict[str, Any]) -> Material:
+    return Material(
+        program=values["program"],
+        textures=dict(values["textures"]),
+        cubemaps=dict(values["cubemaps"]),
+        uniforms={k: _uniform(v) for k, v in values["uniforms"].items()},
+        blend=values["blend"],
+        depth_write=values["depth_write"],
+        texture_matrix=np.array(values["texture_matrix"], dtype=np.float32),
+    )
+
+
+def _uniform(value: Any) -> Any:
+    return tuple(value) if isinstance(value, list) else value
+
+
+def _build_mesh(values: dict[str, Any]) -> Mesh:
+    return Mesh(values["kind"], values["source"] or None, dict(values["params"]))
+
+
+def _build_light(values: dict[str, Any]) -> Light:
+    return Light(values["position"], tuple(values["colour"]), values["radius"])
+
+
+def _build_reflective(values: dict[str, Any]) -> Reflective:
+    return Reflective(values["mode"], tuple(values["tint"]))
+
+
+PROGRAM = Text(pattern=IDENTIFIER, pattern_words="a shader program name (letters, digits, _, -)")
+COLOUR4 = Vector(4, 0.0, 1.0)
+COLOUR3 = Vector(3, 0.0, 1.0)
+
+COMPONENT_SPECS: tuple[ComponentSpec, ...] = (
+    ComponentSpec(
+        "transform",
+        Transform,
+        (
+            Field("position", Vector(3), [0.0, 0.0, 0.0]),
+            Field("rotation", Vector(3), [0.0, 0.0, 0.0], doc="degrees about X, then Y, then Z"),
+            Field("scale", Vector(3, nonzero=True), [1.0, 1.0, 1.0]),
+        ),
+        doc="where the entity is: position, Euler rotation in degrees, scale",
+    ),
+    ComponentSpec(
+        "mesh",
+        Mesh,
+        (
+            Field("kind", Text(choices=tuple(MESH_PARAMS))),
+            Field("source", OptionalAsset("heightmap"), ""),
+            Field("params", Params(), {}),
+        ),
+        doc="which geometry: a quad, cube, sphere or a heightmap file",
+        check=_check_mesh,
+        build=_build_mesh,
+    ),
+    ComponentSpec(
+        "material",
+        Material,
+        (
+            Field("program", PROGRAM),
+            Field("textures", AssetMap("texture"), {}),
+            Field("cubemaps", AssetMap("cubemap"), {}),
+            Field("uniforms", Uniforms(), {}),
+            Field("blend", Boolean(), False),
+            Field("depth_write", Boolean(), True),
+            Field("texture_matrix", Matrix4(), IDENTITY),
+        ),
+        doc="how to shade it: shader program, textures, cube maps, uniforms, blending",
+        build=_build_material,
+    ),
+    ComponentSpec(
+        "camera",
+        Camera,
+        (
+            Field("position", Vector(3), [0.0, 0.0, 0.0]),
+            Field("yaw", Number(-36000.0, 36000.0), 0.0, doc="degrees; positive turns left"),
+            Field("pitch", Number(-90.0, 90.0), 0.0, doc="degrees; positive looks up"),
+            Field("fov", Number(1.0, 179.0), 45.0, doc="vertical field of view, degrees"),
+            Field("near", Number(above=0.0), 1.0),
+            Field("far", Number(above=0.0), 15000.0),
+            Field("active", Boolean(), True),
+        ),
+        doc="a perspective camera; the first active one draws the frame",
+        check=_check_camera,
+    ),
+    ComponentSpec(
+        "light",
+        Light,
+        (
+            Field("position", Vector(3), [0.0, 0.0, 0.0]),
+            Field("colour", COLOUR4, [1.0, 1.0, 1.0, 1.0]),
+            Field("radius", Number(above=0.0), 1000.0, doc="the light fades to nothing here"),
+        ),
+        doc="a point light; the lit passes use up to eight",
+        build=_build_light,
+    ),
+    ComponentSpec(
+        "skybox",
+        Skybox,
+        (
+            Field("cubemap", Asset("cubemap")),
+            Field("rotation", Number(-36000.0, 36000.0), 0.0, doc="degrees about +Y"),
+        ),
+        doc="the background sky, a cube-map folder",
+    ),
+    ComponentSpec(
+        "terrain",
+        Terrain,
+        (),
+        doc="drawn by the lit terrain pass",
+        requires=("transform", "mesh", "material"),
+    ),
+    ComponentSpec(
+        "water",
+        Water,
+        (
+            Field("repeat", Number(above=0.0), 10.0, doc="texture repeats across the surface"),
+            Field("flow_degrees_per_second", Number(-3600.0, 3600.0), 1.0),
+        ),
+        doc="drawn by the water pass: translucent, reflecting its cube map, flowing",
+        requires=("transform", "mesh", "material"),
+    ),
+    ComponentSpec(
+        "reflective",
+        Reflective,
+        (
+            Field("mode", Text(choices=("reflect", "portal")), "reflect"),
+            Field("tint", COLOUR3, [1.0, 1.0, 1.0]),
+        ),
+        doc="drawn by the reflective pass: a mirror or portal onto the material's u_cube",
+        requires=("transform", "mesh", "material"),
+        build=_build_reflective,
+    ),
+    ComponentSpec(
+        "pass_settings",
+        PassSettings,
+        (
+            Field(
+                "pass",
+                Text(pattern=IDENTIFIER, pattern_words="a pass name"),
+                attribute="pass_name",
+            ),
+            Field("values", Settings(), {}),
+        ),
+        doc="settings for one render pass, by name (a plugin's knobs)",
+    ),
+)
+
+COMPONENTS: dict[str, ComponentSpec] = {spec.key: spec for spec in COMPONENT_SPECS}
+BY_TYPE: dict[type, ComponentSpec] = {spec.cls: spec for spec in COMPONENT_SPECS}
+ENTITY_KEYS = ("name", "prefab")
