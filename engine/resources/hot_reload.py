@@ -14,6 +14,7 @@ mapped to ``file:line`` in the file the person edited, is logged once and kept i
 from __future__ import annotations
 
 import logging
+import os
 import time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
@@ -321,8 +322,8 @@ class HotReloader:
         # the folders, so that creating a missing file retries the build.
         watched.files = watched.files | sources
         folders = {p.parent for p in watched.files}
-        if watched.kind == PROGRAM:
-            folders.update(self.resources.shader_roots)
+        if watched.kind == PROGRAM:  # a missing include may appear in any shader folder
+            folders.update(_folders_under(self.resources.shader_roots))
         watched.retry_dirs = frozenset(folders)
         error = ReloadError(key, message, tuple(locations))
         self._errors[key] = error
@@ -376,3 +377,15 @@ class HotReloader:
             failures.setdefault(reload.error.message, []).append(reload.resource)
         for message, keys in failures.items():
             log.error("%s (kept the last good %s)", message, ", ".join(keys))
+
+
+def _folders_under(roots: Iterable[Path], limit: int = 64) -> list[Path]:
+    """The roots and the folders below them (at most ``limit``: a bound on the stat cost)."""
+    found: list[Path] = []
+    for root in roots:
+        for folder, subfolders, _ in os.walk(root):
+            subfolders[:] = sorted(d for d in subfolders if not d.startswith("."))
+            found.append(Path(folder))
+            if len(found) >= limit:
+                return found
+    return found

@@ -21,6 +21,7 @@ from engine.errors import ResourceError, ShaderError
 from engine.math3d import CUBE_FACE_NAMES
 from engine.resources import glsl, images, meshes
 from engine.resources.finder import AssetFinder
+from engine.resources.shader_check import StageCompiler
 
 log = logging.getLogger(__name__)
 
@@ -77,6 +78,7 @@ class ResourceManager:
         self._heightmaps: dict[str, np.ndarray] = {}
         self._meshes: dict[str, GpuMesh] = {}
         self._programs: dict[str, ProgramEntry] = {}
+        self._stage_compiler = StageCompiler.for_context(ctx)
         self._closed = False
         # Bilinear filtering across cube faces; without it face edges show as seams.
         ctx.enable_direct(GL_TEXTURE_CUBE_MAP_SEAMLESS)
@@ -269,8 +271,14 @@ class ResourceManager:
                 suffix = dict(SHADER_STAGES)[required]
                 roots = ", ".join(str(r) for r in self.shader_roots)
                 raise ShaderError(f"shader {name}{suffix} not found; searched: {roots}")
+        texts = {stage: src.text for stage, src in sources.items()}
+        # Compile errors found first, stage by stage: moderngl leaks GL objects on them.
+        stage_logs = self._stage_compiler.errors(texts) if self._stage_compiler else {}
+        if stage_logs:
+            message, locations = _map_stage_logs(stage_logs, sources)
+            raise ShaderError(message, locations)
         try:
-            program = self.ctx.program(**{stage: src.text for stage, src in sources.items()})
+            program = self.ctx.program(**texts)
         except moderngl.Error as exc:
             message, locations = _map_program_error(str(exc), sources)
             raise ShaderError(message, locations) from None
@@ -408,10 +416,17 @@ def _map_program_error(
         detail = detail.removeprefix("Program ").strip()
         first = next(iter(sources.values()))
         return f"{names}: link error: {detail}", [(str(first.files[0]), 0)]
+    return _map_stage_logs({stage: "\n".join(lines) for stage, lines in logs.items()}, sources)
+
+
+def _map_stage_logs(
+    logs: dict[str, str], sources: dict[str, glsl.ShaderSource]
+) -> tuple[str, list[tuple[str, int]]]:
+    """Map each stage's compile log to ``file:line`` lines, stage by stage."""
     messages: list[str] = []
     locations: list[tuple[str, int]] = []
-    for stage, lines in logs.items():
-        text, where = glsl.map_log("\n".join(lines), sources[stage])
+    for stage, log_text in logs.items():
+        text, where = glsl.map_log(log_text, sources[stage])
         messages.append(text)
         locations += where
     return "\n".join(messages), locations
