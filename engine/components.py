@@ -182,3 +182,54 @@ class Prefab:
     """The scene template an entity was made from; saving writes only what differs."""
 
     name: str
+
+
+@dataclass
+class FlyCamera:
+    """Lets the fly-camera controller drive this entity's Camera.
+
+    ``speed`` is in world units per second (the mouse wheel scales it within
+    ``min_speed``..``max_speed``); ``fast_multiplier`` applies while Shift is held;
+    ``sensitivity`` is degrees of turn per pixel of mouse motion.
+    """
+
+    speed: float = 400.0
+    fast_multiplier: float = 4.0
+    sensitivity: float = 0.15
+    min_speed: float = 10.0
+    max_speed: float = 20000.0
+
+
+@dataclass
+class OverlayState:
+    """Which overlays show (F1 help, F3 stats) and what the help overlay says.
+
+    The app owns the entity that carries it; ``pixel_ratio`` is framebuffer pixels per
+    window point, so text keeps its size on HiDPI screens.
+    """
+
+    help: bool = False
+    stats: bool = False
+    help_lines: list[str] = field(default_factory=list)
+    pixel_ratio: float = 1.0
+
+
+@dataclass
+class FrameStats:
+    """The numbers the stats overlay shows, refreshed by the app a few times a second.
+
+    ``passes`` holds ``(key, name, enabled, cpu_ms, gpu_ms)`` in pipeline order, where
+    ``key`` is the number key that toggles the pass ("" for none); ``resources`` is
+    :meth:`ResourceManager.stats`. ``revision`` grows on every refresh, so a pass can
+    skip re-formatting numbers that have not changed.
+    """
+
+    fps: float = 0.0
+    frame_ms: float = 0.0
+    update_ms: float = 0.0
+    passes: list[tuple[str, str, bool, float, float]] = field(default_factory=list)
+    entities: int = 0
+    resources: dict[str, dict[str, int]] = field(default_factory=dict)
+    scene_time: float = 0.0
+    paused: bool = False
+    revision: int = 0

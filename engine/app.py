@@ -1,0 +1,549 @@
+"""The windowed application: a pyglet window, the frame loop, the controls and the overlays.
+
+One frame is: window events (input) -> between-frames hooks (shader reload, ...) ->
+esper processors (camera controller, water flow: the update) -> the render pipeline into
+our own offscreen framebuffer -> copy to the window -> swap. Update never draws and
+render never changes entities.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections import deque
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from statistics import median
+from typing import TYPE_CHECKING, Any
+
+import esper
+import moderngl
+
+from engine.camera_controller import FlyCameraController
+from engine.clock import SceneClock
+from engine.components import Camera, FlyCamera, FrameStats, Name, OverlayState
+from engine.errors import TarnError
+from engine.input import InputState, default_key_bindings
+from engine.render.frame import active_camera
+from engine.render.pass_base import RenderPass
+from engine.render.pipeline import Pipeline, discover_passes, resolve_order
+from engine.render.present import Presenter
+from engine.render.target import OffscreenTarget
+from engine.renderer import Renderer
+from engine.resources.finder import AssetFinder
+from engine.resources.manager import ResourceManager
+from engine.screenshots import save_screenshot
+from engine.systems import WaterFlowSystem
+from engine.window import WindowOptions, open_window
+from engine.world import World
+
+if TYPE_CHECKING:
+    import pyglet.window
+
+log = logging.getLogger(__name__)
+
+Notify = Callable[[str], None]
+BetweenFrames = Callable[["App"], None]
+
+HELP_LINES = [
+    "Tarn - controls",
+    "click / any key  capture the mouse",
+    "mouse            look around",
+    "W A S D          move",
+    "Space / C        rise / sink",
+    "Shift            faster",
+    "mouse wheel      change speed",
+    "P                pause time",
+    "1-9              toggle a pass",
+    "F1               this help",
+    "F3               stats",
+    "F10              print the camera",
+    "F12              screenshot",
+    "Esc              release the mouse",
+    "Esc again, Q     quit",
+]
+STATS_REFRESH_S = 0.25  # overlay numbers change four times a second, so they can be read
+FPS_WINDOW_S = 1.0
+
+
+@dataclass
+class AppOptions:
+    """How the window opens, what it draws, and when the loop stops.
+
+    ``passes`` names the scene passes to run (None: every registered one); overlay
+    passes (those whose class sets ``overlay = True``) always run, after them.
+    ``max_frames`` quits after that many frames (smoke tests, benchmarks).
+    ``max_dt`` caps one frame's step, so a stall never flings the camera across the map.
+    """
+
+    size: tuple[int, int] = (1280, 720)
+    fullscreen: bool = False
+    vsync: bool = True
+    max_frames: int | None = None
+    title: str = "Tarn"
+    passes: Sequence[str] | None = None
+    screenshot_dir: Path = Path("screenshots")
+    show_help: bool = True
+    max_dt: float = 0.25
+
+
+@dataclass
+class PhaseTimes:
+    """Milliseconds one frame spent in each phase of the loop (wall clock, CPU side)."""
+
+    input_ms: float
+    between_ms: float
+    systems_ms: float
+    render_ms: float
+    present_ms: float
+    swap_ms: float
+    frame_ms: float
+
+
+def is_overlay(render_pass: type[RenderPass] | RenderPass) -> bool:
+    """Overlay passes draw over the finished picture; number keys do not toggle them."""
+    return bool(getattr(render_pass, "overlay", False))
+
+
+def build_pipeline(passes: Sequence[str] | None) -> Pipeline:
+    """The scene passes in their declared order, then every overlay pass, drawn last."""
+    registry = discover_passes()
+    default = resolve_order(None, registry)
+    overlays = [name for name in default if is_overlay(registry[name])]
+    chosen = default if passes is None else resolve_order(list(passes), registry)
+    scene = [name for name in chosen if name not in overlays]
+    return Pipeline([registry[name]() for name in scene + overlays])
+
+
+@dataclass
+class _Handles:
+    """GL-side objects the app owns while open; released in reverse order at close."""
+
+    window: Any = None
+    ctx: moderngl.Context | None = None
+    resources: ResourceManager | None = None
+    renderer: Renderer | None = None
+    presenter: Presenter | None = None
+    target: OffscreenTarget | None = None
+    processors: list[esper.Processor] = field(default_factory=list)
+
+
+class App:
+    """Play a world in a window until the player quits; :meth:`run` returns the exit status.
+
+    The world is built by the caller (a level, a scene file); the app adds a fly-camera
+    controller and the water animation if the world lacks them, and an entity carrying
+    :class:`OverlayState` and :class:`FrameStats` for the overlay passes.
+    """
+
+    def __init__(
+        self,
+        world: World,
+        assets: AssetFinder,
+        shader_roots: Sequence[str | Path],
+        options: AppOptions | None = None,
+        notify: Notify | None = None,
+    ) -> None:
+        self.world = world
+        self.assets = assets
+        self.shader_roots = list(shader_roots)
+        self.options = options or AppOptions()
+        self.notify: Notify = notify or log.info
+        self.input = InputState()
+        self.clock = SceneClock()
+        self.frames = 0
+        self.phases: deque[PhaseTimes] = deque(maxlen=1000)
+        self._frame_starts: deque[float] = deque(maxlen=240)
+        self._between: list[BetweenFrames] = []
+        self._handles = _Handles()
+        self._bindings: dict[int, str] = {}
+        self._commands: dict[int, Callable[[], None]] = {}
+        self._overlay_entity: int | None = None
+        self._quit = False
+        self._screenshot = False
+        self._first_input = True
+        self._last_start: float | None = None
+        self._last_refresh = 0.0
+
+    # ---- public surface ------------------------------------------------------------
+
+    @property
+    def window(self) -> pyglet.window.Window:
+        return self._handles.window
+
+    @property
+    def ctx(self) -> moderngl.Context:
+        if self._handles.ctx is None:
+            raise TarnError("the app's window is not open")
+        return self._handles.ctx
+
+    @property
+    def resources(self) -> ResourceManager:
+        if self._handles.resources is None:
+            raise TarnError("the app's window is not open")
+        return self._handles.resources
+
+    @property
+    def pipeline(self) -> Pipeline:
+        if self._handles.renderer is None:
+            raise TarnError("the app's window is not open")
+        return self._handles.renderer.pipeline
+
+    @property
+    def overlay(self) -> OverlayState:
+        if self._overlay_entity is None:
+            raise TarnError("the app's window is not open")
+        return self.world.component(self._overlay_entity, OverlayState)
+
+    def add_between_frames(self, callback: BetweenFrames) -> None:
+        """Run ``callback(app)`` every frame after input and before the systems.
+
+        For work that must happen between two frames with the context current: swapping
+        in reloaded shaders or textures, loading a level, and the like.
+        """
+        self._between.append(callback)
+
+    def quit(self) -> None:
+        """Stop after the current frame; :meth:`run` then releases everything."""
+        self._quit = True
+
+    def request_screenshot(self) -> None:
+        """Save the next finished frame (overlays included) under ``screenshot_dir``."""
+        self._screenshot = True
+
+    def run(self) -> int:
+        """Open the window, loop until quit, release everything; 0 on a clean exit."""
+        self.open()
+        try:
+            while not self._quit:
+                self.step()
+        finally:
+            self.close()
+        return 0
+
+    # ---- life cycle ------------------------------------------------------------------
+
+    def open(self) -> None:
+        options = self.options
+        window, ctx = open_window(
+            WindowOptions(options.size, options.title, options.fullscreen, options.vsync)
+        )
+        handles = self._handles
+        handles.window, handles.ctx = window, ctx
+        try:
+            handles.resources = ResourceManager(ctx, self.assets, self.shader_roots)
+            handles.renderer = Renderer(ctx, handles.resources, build_pipeline(options.passes))
+            handles.presenter = Presenter(ctx, handles.resources)
+            self._install_systems()
+            self._install_overlay()
+            self._bindings = default_key_bindings()
+            self._commands = self._command_keys()
+            # One handler frame holding every handler we use, pushed explicitly: no
+            # @window.event, so nothing can replace a handler pushed earlier.
+            window.push_handlers(
+                on_key_press=self._on_key_press,
+                on_key_release=self._on_key_release,
+                on_mouse_motion=self._on_mouse_motion,
+                on_mouse_drag=self._on_mouse_drag,
+                on_mouse_press=self._on_mouse_press,
+                on_mouse_scroll=self._on_mouse_scroll,
+                on_deactivate=self._on_deactivate,
+                on_close=self._on_close,
+            )
+        except BaseException:
+            self.close()
+            raise
+
+    def close(self) -> None:
+        """Release every GL object the app made, then the window; safe to call twice."""
+        handles = self._handles
+        for processor in handles.processors:
+            self.world.activate()
+            esper.remove_processor(type(processor))
+        handles.processors.clear()
+        if self._overlay_entity is not None:
+            self.world.delete_entity(self._overlay_entity)
+            self._overlay_entity = None
+        if handles.renderer is not None:
+            handles.renderer.release()
+            handles.renderer = None
+        if handles.presenter is not None:
+            handles.presenter.release()
+            handles.presenter = None
+        if handles.target is not None:
+            handles.target.release()
+            handles.target = None
+        if handles.resources is not None:
+            log.debug("GPU resources at close: %s", _stats_text(handles.resources.stats()))
+            handles.resources.close()
+            log.debug("GPU resources after release: %s", _stats_text(handles.resources.stats()))
+            handles.resources = None
+        if handles.window is not None:
+            handles.window.set_exclusive_mouse(False)
+            handles.window.close()
+            handles.window = None
+        handles.ctx = None
+
+    def _install_systems(self) -> None:
+        """Camera controller first (the view must be final before anything reads it)."""
+        self.world.activate()
+        if esper.get_processor(FlyCameraController) is None:
+            controller = FlyCameraController(self.input)
+            self.world.add_processor(controller, priority=10)
+            self._handles.processors.append(controller)
+        if esper.get_processor(WaterFlowSystem) is None:
+            water = WaterFlowSystem()
+            self.world.add_processor(water)
+            self._handles.processors.append(water)
+        camera = active_camera(self.world)
+        if not any(cam is camera for _, (cam, _fly) in self.world.query(Camera, FlyCamera)):
+            for entity, cam in self.world.query_one(Camera):
+                if cam is camera:
+                    self.world.add_component(entity, FlyCamera())
+
+    def _install_overlay(self) -> None:
+        state = OverlayState(help=self.options.show_help, help_lines=list(HELP_LINES))
+        self._overlay_entity = self.world.create_entity(Name("app-overlay"), state, FrameStats())
+
+    # ---- the frame -------------------------------------------------------------------
+
+    def step(self) -> None:
+        """One frame: input, between-frames hooks, systems, render, present, swap."""
+        handles = self._handles
+        start = time.perf_counter()
+        dt = 0.0 if self._last_start is None else min(start - self._last_start, self.options.max_dt)
+        self._last_start = start
+        self._frame_starts.append(start)
+
+        handles.window.dispatch_events()
+        after_input = time.perf_counter()
+        for callback in self._between:
+            callback(self)
+        after_between = time.perf_counter()
+
+        self.input.begin_frame(dt)
+        self.clock.advance(dt)
+        self.world.process(self.clock)
+        self.input.end_frame()
+        self._refresh_stats(after_between)
+        after_systems = time.perf_counter()
+        if self._quit:
+            return
+
+        size = tuple(handles.window.get_framebuffer_size())
+        if size[0] <= 0 or size[1] <= 0:  # minimised: nothing to draw into
+            time.sleep(0.05)
+            return
+        target = self._target(size)  # type: ignore[arg-type]
+        self.overlay.pixel_ratio = size[0] / max(1, handles.window.width)
+        assert handles.renderer is not None and handles.presenter is not None
+        handles.renderer.draw(self.world, target.framebuffer, target.size, self.clock.time)
+        if self._screenshot:
+            self._screenshot = False
+            self._save_screenshot(target)
+        after_render = time.perf_counter()
+        handles.presenter.present(target.colour, self.ctx.screen, target.size)
+        after_present = time.perf_counter()
+        handles.window.flip()
+        end = time.perf_counter()
+
+        self.phases.append(
+            PhaseTimes(
+                input_ms=(after_input - start) * 1e3,
+                between_ms=(after_between - after_input) * 1e3,
+                systems_ms=(after_systems - after_between) * 1e3,
+                render_ms=(after_render - after_systems) * 1e3,
+                present_ms=(after_present - after_render) * 1e3,
+                swap_ms=(end - after_present) * 1e3,
+                frame_ms=(end - start) * 1e3,
+            )
+        )
+        self.frames += 1
+        if self.frames == 1:
+            info = self.ctx.info
+            self.notify(
+                f"first frame {target.size[0]}x{target.size[1]} "
+                f"(OpenGL {info.get('GL_VERSION', '?')}, {info.get('GL_RENDERER', '?')})"
+            )
+        if self.options.max_frames is not None and self.frames >= self.options.max_frames:
+            self.notify(f"drew {self.frames} frames; quitting")
+            self.quit()
+
+    def _target(self, size: tuple[int, int]) -> OffscreenTarget:
+        """The offscreen frame at the window's framebuffer size, remade after a resize."""
+        handles = self._handles
+        if handles.target is not None and handles.target.size == size:
+            return handles.target
+        if handles.target is not None:
+            handles.target.release()
+            self.notify(f"resized to {size[0]}x{size[1]}")
+        handles.target = OffscreenTarget(self.ctx, size)
+        return handles.target
+
+    def _save_screenshot(self, target: OffscreenTarget) -> None:
+        path = save_screenshot(target.read_image(), self.options.screenshot_dir)
+        self.notify(f"screenshot saved to {path.resolve()}")
+
+    def _refresh_stats(self, now: float, force: bool = False) -> None:
+        """Copy loop and pipeline numbers into FrameStats while the stats overlay shows."""
+        if self._overlay_entity is None or not self.overlay.stats:
+            return
+        if not force and now - self._last_refresh < STATS_REFRESH_S:
+            return
+        self._last_refresh = now
+        stats = self.world.component(self._overlay_entity, FrameStats)
+        recent = [t for t in self._frame_starts if now - t <= FPS_WINDOW_S]
+        if len(recent) >= 2:
+            stats.fps = (len(recent) - 1) / max(1e-9, recent[-1] - recent[0])
+        phases = list(self.phases)[-max(1, len(recent)) :]
+        if phases:
+            stats.frame_ms = median(p.frame_ms for p in phases)
+            stats.update_ms = median(p.input_ms + p.between_ms + p.systems_ms for p in phases)
+        pipeline = self.pipeline
+        keys = self._pass_keys()
+        stats.passes = [
+            (
+                keys.get(p.name, ""),
+                p.name,
+                p.enabled,
+                pipeline.timings[p.name].cpu_ms,
+                pipeline.timings[p.name].gpu_ms,
+            )
+            for p in pipeline.passes
+        ]
+        stats.entities = len(self.world.entities())
+        stats.resources = self.resources.stats()
+        stats.scene_time = self.clock.time
+        stats.paused = self.clock.paused
+        stats.revision += 1
+
+    # ---- commands --------------------------------------------------------------------
+
+    def scene_passes(self) -> list[RenderPass]:
+        """The passes number keys toggle: 1 is the first scene pass, and so on."""
+        return [p for p in self.pipeline.passes if not is_overlay(p)][:9]
+
+    def _pass_keys(self) -> dict[str, str]:
+        return {p.name: str(i + 1) for i, p in enumerate(self.scene_passes())}
+
+    def toggle_pass(self, number: int) -> None:
+        passes = self.scene_passes()
+        if 1 <= number <= len(passes):
+            render_pass = passes[number - 1]
+            render_pass.enabled = not render_pass.enabled
+            state = "on" if render_pass.enabled else "off"
+            self.notify(f"pass {number} {render_pass.name} {state}")
+            self._refresh_stats(time.perf_counter(), force=True)
+
+    def toggle_help(self) -> None:
+        self.overlay.help = not self.overlay.help
+
+    def toggle_stats(self) -> None:
+        overlay = self.overlay
+        overlay.stats = not overlay.stats
+        # GPU timer queries only while someone is looking at their numbers.
+        self.pipeline.measure_gpu = overlay.stats
+        self.notify(f"stats overlay {'on' if overlay.stats else 'off'}")
+        self._refresh_stats(time.perf_counter(), force=True)
+
+    def toggle_pause(self) -> None:
+        self.clock.paused = not self.clock.paused
+        self.notify(
+            f"time {'paused' if self.clock.paused else 'running'} at {self.clock.time:.2f} s"
+        )
+
+    def report_camera(self) -> None:
+        """Say where the camera is, as the options that would start a still or game there."""
+        camera = active_camera(self.world)
+        x, y, z = (float(v) for v in camera.position)
+        self.notify(
+            f"camera --camera-pos {x:.2f},{y:.2f},{z:.2f} --yaw {camera.yaw:.3f} "
+            f"--pitch {camera.pitch:.3f} --fov {camera.fov:g}"
+        )
+
+    def capture_mouse(self, captured: bool) -> None:
+        """Mouse-look on (pointer hidden and held by the window) or off."""
+        if captured == self.input.captured:
+            return
+        self.input.captured = captured
+        self.window.set_exclusive_mouse(captured)
+        self.notify("mouse captured (Esc releases it)" if captured else "mouse released")
+
+    def _escape(self) -> None:
+        if self.input.captured:
+            self.capture_mouse(False)
+        else:
+            self.quit()
+
+    def _command_keys(self) -> dict[int, Callable[[], None]]:
+        from pyglet.window import key
+
+        commands: dict[int, Callable[[], None]] = {
+            key.ESCAPE: self._escape,
+            key.Q: self.quit,
+            key.F1: self.toggle_help,
+            key.F3: self.toggle_stats,
+            key.F10: self.report_camera,
+            key.F12: self.request_screenshot,
+            key.P: self.toggle_pause,
+        }
+        for number in range(1, 10):
+            for symbol in (getattr(key, f"_{number}"), getattr(key, f"NUM_{number}")):
+                commands[symbol] = lambda n=number: self.toggle_pass(n)
+        return commands
+
+    # ---- window events ---------------------------------------------------------------
+
+    def _first_touch(self) -> None:
+        """The first click or key press starts mouse-look and puts the help away."""
+        if self._first_input:
+            self._first_input = False
+            self.overlay.help = False
+            self.capture_mouse(True)
+
+    def _on_key_press(self, symbol: int, modifiers: int) -> bool:
+        command = self._commands.get(symbol)
+        if command not in (self._escape, self.quit):  # quitting keys never capture
+            self._first_touch()
+        action = self._bindings.get(symbol)
+        if action is not None:
+            self.input.press(action)
+        if command is not None:
+            command()
+        return True  # handled: pyglet's default would close the window on Esc
+
+    def _on_key_release(self, symbol: int, modifiers: int) -> bool:
+        action = self._bindings.get(symbol)
+        if action is not None:
+            self.input.release(action)
+        return True
+
+    def _on_mouse_motion(self, x: int, y: int, dx: float, dy: float) -> None:
+        self.input.move_mouse(dx, dy)
+
+    def _on_mouse_drag(
+        self, x: int, y: int, dx: float, dy: float, buttons: int, modifiers: int
+    ) -> None:
+        self.input.move_mouse(dx, dy)
+
+    def _on_mouse_press(self, x: int, y: int, button: int, modifiers: int) -> None:
+        if self._first_input:
+            self._first_touch()
+        else:
+            self.capture_mouse(True)
+
+    def _on_mouse_scroll(self, x: int, y: int, scroll_x: float, scroll_y: float) -> None:
+        self.input.turn_wheel(scroll_y)
+
+    def _on_deactivate(self) -> None:
+        # Keys released while another window has focus never reach us: forget them all.
+        self.input.release_all()
+
+    def _on_close(self) -> bool:
+        self.quit()
+        return True  # we close the window ourselves, after releasing GL objects
+
+
+def _stats_text(stats: dict[str, dict[str, int]]) -> str:
+    return ", ".join(f"{kind} {v['count']} ({v['bytes']} B)" for kind, v in stats.items())

@@ -1,0 +1,95 @@
+"""StatsOverlayPass: frame rate, per-pass times, entities and GPU memory, while F3 says so."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+from engine.components import Camera, FlyCamera, FrameStats, OverlayState
+from engine.render.frame import Frame
+from engine.render.pass_base import RenderPass
+from engine.render.text import TextRenderer, overlay_font_px
+
+MARGIN = 16
+HEADING = (1.0, 0.85, 0.4, 1.0)
+BODY = (1.0, 1.0, 1.0, 1.0)
+
+
+class StatsOverlayPass(RenderPass):
+    """Draw the first :class:`FrameStats` at the top right when :class:`OverlayState` says.
+
+    The numbers come from components the app refreshes a few times a second, so they
+    stay readable; the text is re-formatted only when their ``revision`` changes.
+    """
+
+    name = "stats_overlay"
+    after = ("skybox", "terrain", "water", "reflective", "help_overlay")
+    query = (OverlayState, FrameStats)
+    programs = ("text",)
+    overlay: ClassVar[bool] = True  # drawn over the picture; not a scene pass to toggle
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.text: TextRenderer | None = None
+        self._revision = -1
+        self._lines: list[str] = []
+
+    def render(self, frame: Frame) -> None:
+        found = next(iter(frame.world.query(*self.query)), None)
+        if found is None:
+            return
+        _, (state, stats) = found
+        if not state.stats:
+            return
+        if stats.revision != self._revision or not self._lines:
+            self._lines = format_stats(stats, _camera_line(frame))
+            self._revision = stats.revision
+        size = overlay_font_px(frame.viewport[1], state.pixel_ratio)
+        if self.text is None or self.text.size_px != size:
+            self.release()
+            assert self.ctx is not None and self.resources is not None, "setup() not called"
+            self.text = TextRenderer(self.ctx, self.resources, size)
+        margin = round(MARGIN * state.pixel_ratio)
+        width, _ = self.text.measure(self._lines)
+        x = max(0, frame.viewport[0] - width - margin)
+        colours = [HEADING] + [BODY] * (len(self._lines) - 1)
+        self.text.draw(frame.target, frame.viewport, self._lines, (x, margin), colours=colours)
+
+    def release(self) -> None:
+        if self.text is not None:
+            self.text.release()
+            self.text = None
+
+
+def _camera_line(frame: Frame) -> list[str]:
+    for _, camera in frame.world.query_one(Camera):
+        if camera.active:
+            x, y, z = (float(v) for v in camera.position)
+            line = f"camera {x:.0f},{y:.0f},{z:.0f}  yaw {camera.yaw:.1f}  pitch {camera.pitch:.1f}"
+            for _, (cam, fly) in frame.world.query(Camera, FlyCamera):
+                if cam is camera:
+                    line += f"  speed {fly.speed:.0f}"
+            return [line]
+    return []
+
+
+def format_stats(stats: FrameStats, extra: list[str] | None = None) -> list[str]:
+    """The overlay's lines: fixed-width columns, so a monospace font lines them up."""
+    lines = [
+        f"FPS {stats.fps:5.1f}  frame {stats.frame_ms:6.1f} ms  update {stats.update_ms:5.2f} ms",
+        f"time {stats.scene_time:7.1f} s" + ("  PAUSED" if stats.paused else ""),
+        f"{'pass':<20}{'cpu ms':>8}{'gpu ms':>8}",
+    ]
+    for key, name, enabled, cpu_ms, gpu_ms in stats.passes:
+        label = f"{key or ' '} {name}"[:16]
+        if enabled:
+            lines.append(f"{label:<16}{'on':>4}{cpu_ms:8.2f}{gpu_ms:8.2f}")
+        else:
+            lines.append(f"{label:<16}{'off':>4}{'-':>8}{'-':>8}")
+    gpu = {k: v for k, v in stats.resources.items() if k != "heightmaps"}
+    total = sum(v.get("bytes", 0) for v in gpu.values())
+    lines.append(f"entities {stats.entities}   GPU memory {total / 1e6:.1f} MB")
+    parts = [f"{kind.replace('_', ' ')} {info.get('count', 0)}" for kind, info in gpu.items()]
+    for start in range(0, len(parts), 3):
+        lines.append("  ".join(parts[start : start + 3]))
+    lines.extend(extra or [])
+    return lines

@@ -1,0 +1,48 @@
+"""Copy the offscreen frame to the window: the last step before the buffer swap.
+
+The frame is drawn into our own framebuffer, not the window's, because reading a
+window's default framebuffer back can come back blank (pyglet issue 720); copying it
+to the window with a draw (moderngl's ``copy_framebuffer`` into the default
+framebuffer fails with GL_INVALID_OPERATION here) keeps screen and screenshot identical.
+"""
+
+from __future__ import annotations
+
+import moderngl
+
+from engine.resources.manager import ResourceManager
+
+PROGRAM = "present"
+
+
+class Presenter:
+    """Draw a colour texture over a whole framebuffer with one buffer-less triangle."""
+
+    def __init__(self, ctx: moderngl.Context, resources: ResourceManager) -> None:
+        self.ctx = ctx
+        self.resources = resources
+        self._vao: moderngl.VertexArray | None = None
+        resources.program(PROGRAM)
+
+    def present(
+        self, texture: moderngl.Texture, framebuffer: moderngl.Framebuffer, size: tuple[int, int]
+    ) -> None:
+        program = self.resources.program(PROGRAM)
+        if self._vao is None or self._vao.program is not program:
+            if self._vao is not None:
+                self._vao.release()
+            self._vao = self.ctx.vertex_array(program, [])
+        framebuffer.use()
+        framebuffer.viewport = (0, 0, *size)
+        # A plain copy: nothing to test against or blend with.
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
+        texture.use(0)
+        if "u_frame" in program:
+            program["u_frame"].value = 0
+        self._vao.render(moderngl.TRIANGLES, vertices=3)
+        self.ctx.enable(moderngl.DEPTH_TEST)
+
+    def release(self) -> None:
+        if self._vao is not None:
+            self._vao.release()
+            self._vao = None

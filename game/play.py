@@ -1,0 +1,74 @@
+"""``python -m game play``: the demo level in a window, or a still where there is no display."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from engine.app import App, AppOptions
+from engine.resources.finder import AssetFinder
+from engine.window import DisplayUnavailable, display_problem
+from engine.world import World
+from game import demo, paths
+from game.still import StillOptions, render_still
+
+log = logging.getLogger(__name__)
+
+FALLBACK_STILL = Path("tarn-demo.png")
+
+
+@dataclass
+class PlayOptions:
+    size: tuple[int, int] = (1280, 720)
+    fullscreen: bool = False
+    vsync: bool = True
+    frames: int | None = None
+    camera: demo.CameraStart = field(default_factory=demo.CameraStart)
+    still_path: Path = FALLBACK_STILL
+
+
+def say(message: str) -> None:
+    """What the player (or a test driving the game) should know, one line on stdout."""
+    print(f"tarn: {message}", flush=True)
+
+
+def build_world(options: PlayOptions) -> World:
+    """The level to play: one call, so a scene file can take the demo's place."""
+    world = World()
+    demo.build_demo(world, options.camera)
+    return world
+
+
+def run_play(options: PlayOptions) -> int:
+    """Play in a window; with no display, render a still instead and still exit 0."""
+    problem = display_problem()
+    if problem:
+        return render_fallback(options, problem)
+    world = build_world(options)
+    app = App(
+        world,
+        AssetFinder([paths.ASSETS]),
+        [paths.SHADERS],
+        AppOptions(
+            size=options.size,
+            fullscreen=options.fullscreen,
+            vsync=options.vsync,
+            max_frames=options.frames,
+        ),
+        notify=say,
+    )
+    try:
+        return app.run()
+    except DisplayUnavailable as exc:
+        return render_fallback(options, str(exc))
+    finally:
+        world.delete()
+
+
+def render_fallback(options: PlayOptions, reason: str) -> int:
+    say(f"no display ({reason}): rendering a still of the demo level instead of a window")
+    image = render_still(StillOptions(size=options.size, camera=options.camera))
+    image.save(options.still_path)
+    say(f"wrote {options.still_path.resolve()} ({image.width}x{image.height})")
+    return 0
