@@ -6,14 +6,20 @@ import logging
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from engine.clock import SceneClock
+from engine.components import Camera, Material, Skybox
 from engine.headless import create_headless_context
 from engine.render.pipeline import Pipeline
 from engine.render.target import OffscreenTarget
 from engine.renderer import Renderer
 from engine.resources.finder import AssetFinder
 from engine.resources.manager import ResourceManager
+from engine.scene import Scene, load_scene
+from engine.scene.runtime import build_pipeline, preload
 from engine.systems import WaterFlowSystem
 from engine.world import World
 from game import demo, paths
@@ -21,17 +27,23 @@ from game import demo, paths
 log = logging.getLogger(__name__)
 
 DEFAULT_PASSES = ("skybox", "terrain", "water")
+DEFAULT_SCENE = Path(__file__).resolve().parent / "levels" / "demo.toml"
 
 
 @dataclass
 class StillOptions:
+    """What to render. ``scene`` None is the demo level; ``camera`` None keeps the scene's
+    camera, and ``camera_changes`` (position, yaw, pitch, fov) changes just those fields."""
+
     size: tuple[int, int] = (1280, 720)
-    camera: demo.CameraStart = field(default_factory=demo.CameraStart)
+    camera: demo.CameraStart | None = None
     time: float = 0.0
     passes: Sequence[str] | None = None  # None: all of the pipeline's passes
     skybox_dir: Path | None = None
     asset_roots: Sequence[Path] = (paths.ASSETS,)
     shader_roots: Sequence[Path] = (paths.SHADERS,)
+    scene: Path | None = None
+    camera_changes: dict[str, Any] = field(default_factory=dict)
 
 
 def render_still(
@@ -44,13 +56,25 @@ def render_still(
     renderer: Renderer | None = None
     target: OffscreenTarget | None = None
     try:
-        finder = AssetFinder(options.asset_roots)
-        sky = demo.SKY
-        if options.skybox_dir is not None:
-            sky = finder.mount("skybox", options.skybox_dir)
-        (build or _build_demo)(world, options, sky)
-        resources = ResourceManager(ctx, finder, options.shader_roots)
-        pipeline = Pipeline.from_names(list(DEFAULT_PASSES))
+        if build is None:
+            scene = load_scene(
+                options.scene or DEFAULT_SCENE,
+                asset_roots=options.asset_roots,
+                shader_roots=options.shader_roots,
+            )
+            finder = scene.finder()
+            pipeline = build_pipeline(scene)
+            setup_scene(world, scene, finder, options)
+            resources = ResourceManager(ctx, finder, options.shader_roots)
+            preload(scene, resources)
+        else:
+            finder = AssetFinder(options.asset_roots)
+            sky = demo.SKY
+            if options.skybox_dir is not None:
+                sky = finder.mount("skybox", options.skybox_dir)
+            build(world, options, sky)
+            resources = ResourceManager(ctx, finder, options.shader_roots)
+            pipeline = Pipeline.from_names(list(DEFAULT_PASSES))
         if options.passes is not None:
             pipeline.only(options.passes)
         renderer = Renderer(ctx, resources, pipeline)
@@ -69,6 +93,49 @@ def render_still(
             resources.close()
         world.delete()
         ctx.release()
+
+
+def setup_scene(world: World, scene: Scene, finder: AssetFinder, options: StillOptions) -> None:
+    """Make the scene's entities, then apply the options' sky and camera changes."""
+    scene.instantiate(world)
+    if options.skybox_dir is not None:
+        swap_sky(world, finder.mount("skybox", options.skybox_dir))
+    changes = dict(options.camera_changes)
+    if options.camera is not None:
+        start = options.camera
+        changes = {
+            "position": start.position,
+            "yaw": start.yaw,
+            "pitch": start.pitch,
+            "fov": start.fov,
+            **changes,
+        }
+    if changes:
+        camera = next((c for _, c in world.query_one(Camera) if c.active), None)
+        if camera is None:  # a scene with no camera: the options give the whole view
+            camera = Camera()
+            world.create_entity(camera)
+        change_camera(camera, changes)
+
+
+def swap_sky(world: World, sky: str) -> None:
+    """Show ``sky`` as the background and wherever the old sky was reflected.
+
+    Cube maps other than the background's (a mirror's own) are left as they are.
+    """
+    old = {skybox.cubemap for _, skybox in world.query_one(Skybox)}
+    for _, skybox in world.query_one(Skybox):
+        skybox.cubemap = sky
+    for _, material in world.query_one(Material):
+        material.cubemaps = {k: sky if v in old else v for k, v in material.cubemaps.items()}
+
+
+def change_camera(camera: Camera, changes: dict[str, Any]) -> None:
+    for key, value in changes.items():
+        if key == "position":
+            camera.position = np.array(value, dtype=np.float32).reshape(3)
+        else:
+            setattr(camera, key, float(value))
 
 
 def _build_demo(world: World, options: StillOptions, sky: str) -> None:

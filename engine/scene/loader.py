@@ -85,7 +85,8 @@ class SceneLoader:
         try:
             data = path.read_bytes()
         except OSError as exc:
-            problem = Problem("", "", "a readable scene file", str(path), detail=exc.strerror or "")
+            reason = exc.strerror or type(exc).__name__
+            problem = Problem("", "", "", "", detail=f"cannot read the scene file: {reason}")
             raise SceneLoadError(path, [problem]) from None
         try:
             text = data.decode("utf-8")

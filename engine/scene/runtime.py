@@ -1,0 +1,53 @@
+"""What a running game does with a loaded scene: its pipeline, its resources up front."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping
+
+from engine.errors import PipelineError, SceneError
+from engine.render.pass_base import RenderPass
+from engine.render.pipeline import Pipeline, discover_passes, resolve_order
+from engine.resources.manager import ResourceManager
+from engine.scene.document import Scene
+
+log = logging.getLogger(__name__)
+
+
+def pass_order(scene: Scene, registry: Mapping[str, type[RenderPass]] | None = None) -> list[str]:
+    """The scene's pass order, checked against the passes' own after/before constraints."""
+    registry = discover_passes() if registry is None else registry
+    try:
+        return resolve_order(scene.passes, registry)
+    except PipelineError as exc:
+        where = scene.path or scene.name
+        raise SceneError(f"{where}: scene.passes: {exc}") from None
+
+
+def build_pipeline(
+    scene: Scene, registry: Mapping[str, type[RenderPass]] | None = None
+) -> Pipeline:
+    """A pipeline running the scene's passes in its order (plugins included)."""
+    registry = discover_passes() if registry is None else registry
+    return Pipeline([registry[name]() for name in pass_order(scene, registry)])
+
+
+def preload(scene: Scene, resources: ResourceManager) -> None:
+    """Load the scene's listed resources now, so the first frame does not stall on them."""
+    listed = scene.resources
+    for name in listed.textures:
+        resources.texture(name)
+    for name in listed.cubemaps:
+        resources.cubemap(name)
+    for name in listed.heightmaps:
+        resources.heightmap(name)
+    for name in listed.shaders:
+        resources.program(name)
+    log.debug(
+        "preloaded %d textures, %d cube maps, %d heightmaps, %d programs for %s",
+        len(listed.textures),
+        len(listed.cubemaps),
+        len(listed.heightmaps),
+        len(listed.shaders),
+        scene.name,
+    )
