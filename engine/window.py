@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 import os
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -63,8 +64,15 @@ def open_window(options: WindowOptions) -> tuple[pyglet.window.Window, moderngl.
     try:
         import pyglet
         import pyglet.window
-    except Exception as exc:  # pyglet raises its own NoSuchDisplayException at import
-        raise DisplayUnavailable(f"cannot connect to the display: {exc}") from exc
+    except Exception as exc:  # importing makes pyglet's shadow window: display and GL
+        shown = os.environ.get("DISPLAY", "")
+        # By name: pyglet's exception classes live in modules that fail to import here.
+        if type(exc).__name__ in ("ContextException", "ConfigException"):
+            raise GLVersionError(
+                f"Tarn needs OpenGL 3.3 core, but the driver on display {shown!r} could not "
+                f"create any OpenGL context: {exc}"
+            ) from exc
+        raise DisplayUnavailable(f"cannot connect to the display {shown!r}: {exc}") from exc
 
     major, minor = REQUIRED_GL
     config = pyglet.gl.Config(
@@ -99,19 +107,36 @@ def open_window(options: WindowOptions) -> tuple[pyglet.window.Window, moderngl.
     except pyglet.window.WindowException as exc:
         raise DisplayUnavailable(f"cannot open a window: {exc}") from exc
     try:
-        ctx = moderngl.create_context(require=major * 100 + minor * 10)
-    except Exception as exc:  # glcontext raises plain Exception for too old a version
-        found = _probe_version()
+        ctx = attach_context()
+    except BaseException:
         window.close()
-        raise GLVersionError(
-            f"Tarn needs OpenGL {major}.{minor} core; the driver offers {found}: {exc}"
-        ) from exc
+        raise
     log.info(
         "OpenGL %s on %s",
         ctx.info.get("GL_VERSION", ctx.version_code),
         ctx.info.get("GL_RENDERER", "?"),
     )
     return window, ctx
+
+
+def attach_context(
+    create: Callable[[], moderngl.Context] = moderngl.create_context,
+) -> moderngl.Context:
+    """moderngl on the current (pyglet) context, refused unless it is OpenGL 3.3 or newer."""
+    try:
+        ctx = create()
+    except Exception as exc:  # glcontext raises plain Exception
+        raise GLVersionError(
+            f"Tarn needs OpenGL 3.3 core; the driver offers {_probe_version()}: {exc}"
+        ) from exc
+    major, minor = REQUIRED_GL
+    if ctx.version_code < major * 100 + minor * 10:
+        found = ctx.info.get("GL_VERSION", str(ctx.version_code))
+        renderer = ctx.info.get("GL_RENDERER", "an unknown renderer")
+        raise GLVersionError(
+            f"Tarn needs OpenGL {major}.{minor} core; the driver offers OpenGL {found} ({renderer})"
+        )
+    return ctx
 
 
 def _probe_version() -> str:
