@@ -78,16 +78,19 @@ def ramp(t: np.ndarray, stops: list[tuple[float, tuple[float, float, float]]]) -
     return np.stack([np.interp(t, positions, [c[k] for _, c in stops]) for k in range(3)], axis=-1)
 
 
-def sunset_colour(d: np.ndarray, seed: int) -> np.ndarray:
-    """RGB in [0, 1] for unit directions d (n, 3): a pure function of the direction."""
+def _tables(seed: int) -> dict[str, np.ndarray]:
     rng = np.random.default_rng(seed)
-    clouds_table = rng.uniform(-1.0, 1.0, (LATTICE,) * 3)
-    hills_table = rng.uniform(-1.0, 1.0, (LATTICE,) * 3)
-    stars_table = rng.uniform(-1.0, 1.0, (LATTICE,) * 3)
-    y = d[:, 1]
-    elevation = np.arcsin(np.clip(y, -1.0, 1.0))
-    to_sun = np.arccos(np.clip(d @ SUN, -1.0, 1.0))
+    return {
+        name: rng.uniform(-1.0, 1.0, (LATTICE,) * 3)
+        for name in ("clouds", "hills", "stars", "waves")
+    }
 
+
+def sky_colour(d: np.ndarray, tables: dict[str, np.ndarray]) -> np.ndarray:
+    """The sky above the horizon (directions with y >= 0): gradient, sun, clouds, stars."""
+    y = np.clip(d[:, 1], 0.0, 1.0)
+    elevation = np.arcsin(y)
+    to_sun = np.arccos(np.clip(d @ SUN, -1.0, 1.0))
     t = np.clip(elevation / (0.5 * np.pi), 0.0, 1.0) ** 0.55
     rgb = ramp(
         t,
@@ -103,30 +106,56 @@ def sunset_colour(d: np.ndarray, seed: int) -> np.ndarray:
     rgb += glow[:, None] * np.array([1.0, 0.70, 0.30])
 
     # Streaky clouds on a plane overhead, stretched along one axis, lit from below by the sun.
-    up = y > 0.0
-    q = d[up] / (y[up, None] + 0.12)
+    q = d / (y[:, None] + 0.12)
     streak = np.stack([q[:, 0] * 0.9, q[:, 2] * 3.2, np.zeros(q.shape[0])], axis=-1) + 5.0
-    cover = smoothstep(0.05, 0.45, fbm(clouds_table, streak, 5))
-    cover *= smoothstep(0.02, 0.12, y[up]) * smoothstep(0.85, 0.45, y[up])
-    warm = np.exp(-to_sun[up] / 0.7)[:, None]
+    cover = smoothstep(0.05, 0.45, fbm(tables["clouds"], streak, 5))
+    cover *= smoothstep(0.02, 0.12, y) * smoothstep(0.85, 0.45, y)
+    warm = np.exp(-to_sun / 0.7)[:, None]
     cloud_rgb = (1.0 - warm) * np.array([0.30, 0.14, 0.30]) + warm * np.array([1.0, 0.52, 0.40])
-    rgb[up] = rgb[up] * (1.0 - cover[:, None]) + cloud_rgb * cover[:, None]
+    rgb = rgb * (1.0 - cover[:, None]) + cloud_rgb * cover[:, None]
 
     # A few stars where the sky is dark, faded where clouds are.
     high = y > 0.35
-    spark = value_noise(stars_table, d[high] * 90.0 + 3.0)
-    star = smoothstep(0.80, 0.95, spark) * smoothstep(0.35, 0.7, y[high])
-    star *= 1.0 - cover[high[up]]
+    spark = value_noise(tables["stars"], d[high] * 90.0 + 3.0)
+    star = smoothstep(0.80, 0.95, spark) * smoothstep(0.35, 0.7, y[high]) * (1.0 - cover[high])
     rgb[high] += star[:, None] * np.array([0.9, 0.9, 1.0])
 
     disc = smoothstep(np.radians(2.6), np.radians(2.2), to_sun)
-    rgb = rgb * (1.0 - disc[:, None]) + disc[:, None] * np.array([1.0, 0.93, 0.70])
+    return rgb * (1.0 - disc[:, None]) + disc[:, None] * np.array([1.0, 0.93, 0.70])
 
-    # Dark hills: a skyline whose height depends only on the horizontal direction.
+
+def sunset_colour(d: np.ndarray, seed: int) -> np.ndarray:
+    """RGB in [0, 1] for unit directions d (n, 3): a pure function of the direction.
+
+    Above the horizon the sky; below it a calm sea that mirrors the sky (its waves tilt
+    the mirrored direction, so the sun's reflection breaks into a glittering path); dark
+    headlands stand on the horizon in some directions.
+    """
+    tables = _tables(seed)
+    y = d[:, 1]
+    elevation = np.arcsin(np.clip(y, -1.0, 1.0))
+    rgb = np.empty_like(d)
+    up = y >= 0.0
+    rgb[up] = sky_colour(d[up], tables)
+
+    down = ~up
+    depth = -y[down]
+    # Waves on the sea plane: the nearer (steeper down), the larger they look.
+    plane = d[down][:, [0, 2]] / (depth[:, None] + 0.02)
+    wave_p = np.stack([plane[:, 0] * 6.0, plane[:, 1] * 6.0, np.full(plane.shape[0], 1.5)], -1)
+    tilt = 0.035 * fbm(tables["waves"], wave_p, 3)
+    mirrored = d[down] * np.array([1.0, -1.0, 1.0])
+    mirrored[:, 1] = np.abs(mirrored[:, 1] + tilt)
+    mirrored /= np.linalg.norm(mirrored, axis=-1, keepdims=True)
+    fresnel = 0.2 + 0.7 * (1.0 - np.clip(depth, 0.0, 1.0)) ** 5
+    rgb[down] = sky_colour(mirrored, tables) * fresnel[:, None] + np.array([0.02, 0.02, 0.05])
+
+    # Headlands: a skyline height from the horizontal direction alone; below 0 is open sea.
     flat = d[:, [0, 2]] / np.maximum(np.linalg.norm(d[:, [0, 2]], axis=-1, keepdims=True), 1e-9)
-    ridge_p = np.stack([flat[:, 0] * 6.0, flat[:, 1] * 6.0, np.full(d.shape[0], 2.5)], axis=-1)
-    ridge = np.radians(1.5 + 6.0 * (0.5 + 0.5 * fbm(hills_table, ridge_p + 9.0, 4)))
-    land = smoothstep(0.002, -0.002, elevation - ridge)
+    ridge_p = np.stack([flat[:, 0] * 4.0, flat[:, 1] * 4.0, np.full(d.shape[0], 2.5)], axis=-1)
+    ridge = np.radians(-3.0 + 12.0 * (0.5 + 0.5 * fbm(tables["hills"], ridge_p + 9.0, 4)))
+    land = smoothstep(0.002, -0.002, elevation - ridge) * smoothstep(-0.004, -0.001, elevation)
+    to_sun = np.arccos(np.clip(d @ SUN, -1.0, 1.0))
     hill_rgb = np.array([0.09, 0.05, 0.09]) + (0.25 * np.exp(-to_sun / 0.25))[:, None] * np.array(
         [0.6, 0.25, 0.1]
     )
