@@ -36,7 +36,7 @@ T = TypeVar("T")
 PROGRAM = "program"
 TEXTURE = "texture"
 CUBEMAP = "cubemap"
-DEFAULT_INTERVAL = 0.01  # at most 100 sweeps a second, however fast frames come
+DEFAULT_INTERVAL = 1.0 / 30.0  # a sweep every other frame at 60 fps: half the idle cost
 
 
 def resource_key(kind: str, name: str) -> str:
@@ -70,12 +70,21 @@ class Reload:
 
 @dataclass
 class _Watched:
-    """The files whose change reloads a resource, and folders that retry it while broken."""
+    """The files whose change reloads a resource, and folders that retry it while broken.
+
+    ``files`` are statted every sweep; ``slow_files`` (textures, shader stages that do not
+    exist) and ``retry_dirs`` every few sweeps, which halves the idle cost.
+    """
 
     kind: str
     name: str
     files: frozenset[Path]
+    slow_files: frozenset[Path] = frozenset()
     retry_dirs: frozenset[Path] = frozenset()
+
+    @property
+    def all_files(self) -> frozenset[Path]:
+        return self.files | self.slow_files
 
 
 @dataclass
@@ -108,11 +117,17 @@ class HotReloader:
         interval: float = DEFAULT_INTERVAL,
         max_wait: float = DEFAULT_MAX_WAIT,
         clock: Callable[[], float] = time.monotonic,
+        trust_mtime: bool = True,
     ) -> None:
         self.resources = resources
         self.interval = interval
         self._clock = clock
-        self._watcher = PollingWatcher(debounce=debounce, max_wait=max(debounce, max_wait))
+        self._watcher = PollingWatcher(
+            debounce=debounce,
+            max_wait=max(debounce, max_wait),
+            clock=clock,
+            trust_mtime=trust_mtime,
+        )
         self._watched: dict[str, _Watched] = {}
         self._errors: dict[str, ReloadError] = {}
         self._trials: list[_Trial] = []
@@ -136,6 +151,11 @@ class HotReloader:
 
     def watched_files(self) -> frozenset[Path]:
         return self._watcher.paths
+
+    @property
+    def sweeps(self) -> int:
+        """How many times the files were statted (at most one per ``interval``)."""
+        return self._watcher.sweeps
 
     def poll(self, now: float | None = None) -> list[Reload]:
         """Between frames: reload whatever changed on disk; never raises for a bad file."""
@@ -195,36 +215,38 @@ class HotReloader:
             key = resource_key(PROGRAM, name)
             wanted.add(key)
             if key not in self._watched:
-                files = self._program_sources(name, res.program_files(name))
-                self._watched[key] = _Watched(PROGRAM, name, files)
+                self._watched[key] = self._program_watch(name, res.program_files(name))
         for name, repeat in textures:
             key = resource_key(TEXTURE, name)
             wanted.add(key)
             if key not in self._watched:
                 files = frozenset(res.texture_files(name, repeat))
-                self._watched[key] = _Watched(TEXTURE, name, files)
+                self._watched[key] = _Watched(TEXTURE, name, frozenset(), files)
         for name in cubemaps:
             key = resource_key(CUBEMAP, name)
             wanted.add(key)
             if key not in self._watched:
-                self._watched[key] = _Watched(CUBEMAP, name, frozenset(res.cubemap_files(name)))
+                files = frozenset(res.cubemap_files(name))
+                self._watched[key] = _Watched(CUBEMAP, name, frozenset(), files)
         for key in list(self._watched):
             if key not in wanted:
                 del self._watched[key]
                 self._errors.pop(key, None)
         self._rebuild_index()
 
-    def _program_sources(self, name: str, compiled: Iterable[Path]) -> frozenset[Path]:
+    def _program_watch(self, name: str, sources: Iterable[Path]) -> _Watched:
         """The files a program was built from, plus every path a stage could come from.
 
         Watching the stage paths that do not exist yet lets a new ``name.geom``, or a copy
         in an earlier shader root that shadows the current one, reload the program too.
         """
-        files = set(compiled)
-        for root in self.resources.shader_roots:
-            for _, suffix in SHADER_STAGES:
-                files.add(root / f"{name}{suffix}")
-        return frozenset(files)
+        files = frozenset(sources)
+        stages = {
+            root / f"{name}{suffix}"
+            for root in self.resources.shader_roots
+            for _, suffix in SHADER_STAGES
+        }
+        return _Watched(PROGRAM, name, files, frozenset(stages - files))
 
     def _broken_program_sources(self, name: str, exc: ShaderError) -> frozenset[Path]:
         """What to watch after a failed build: today's include graph as far as it resolves."""
@@ -238,17 +260,19 @@ class HotReloader:
                 files.update(glsl.preprocess(path, roots).files)
             except ShaderError as include_error:  # a missing include or a cycle
                 files.update(Path(f) for f, _ in include_error.locations if f)
-        return self._program_sources(name, files)
+        return frozenset(files)
 
     def _rebuild_index(self) -> None:
         index = _Index()
+        fast: set[Path] = set()
         for key, watched in self._watched.items():
-            for path in watched.files:
+            fast |= watched.files
+            for path in watched.all_files:
                 index.by_path.setdefault(path, []).append(key)
             for folder in watched.retry_dirs:
                 index.by_dir.setdefault(folder, []).append(key)
         self._index = index
-        self._watcher.watch([*index.by_path, *index.by_dir])
+        self._watcher.watch(fast, slow=[*index.by_path, *index.by_dir])
 
     def _affected(self, changed: list[Path]) -> list[str]:
         """Resources to reload, in the manager's order; folders only retry broken ones."""
@@ -268,7 +292,7 @@ class HotReloader:
         start = time.perf_counter()
         try:
             if watched.kind == PROGRAM:
-                self._reload_program(watched, [p for p in changed if p in watched.files])
+                self._reload_program(watched, [p for p in changed if p in watched.all_files])
             elif watched.kind == TEXTURE:
                 self._reload_texture(watched)
             else:
@@ -277,11 +301,11 @@ class HotReloader:
             sources = self._broken_program_sources(watched.name, exc)
             return self._failed(key, str(exc), exc.locations, sources, start)
         except ResourceError as exc:
-            return self._failed(key, str(exc), [], watched.files, start)
+            return self._failed(key, str(exc), [], frozenset(), start)
         except Exception as exc:  # a reload must never take the frame loop down
             log.exception("reloading %s failed unexpectedly", key)
             message = f"{key}: reload failed: {type(exc).__name__}: {exc}"
-            return self._failed(key, message, [], watched.files, start)
+            return self._failed(key, message, [], frozenset(), start)
         self._errors.pop(key, None)
         return Reload(key, True, time.perf_counter() - start)
 
@@ -292,8 +316,7 @@ class HotReloader:
         old = self.resources.replace_program(name, program, files, release_old=False)
         if old is not None:
             self._trials.append(_Trial(name, old, old_files, edited or files[:1]))
-        watched.files = self._program_sources(name, files)
-        watched.retry_dirs = frozenset()
+        self._watched[resource_key(PROGRAM, name)] = self._program_watch(name, files)
 
     def _reload_texture(self, watched: _Watched) -> None:
         files: set[Path] = set()
@@ -301,12 +324,12 @@ class HotReloader:
             if name == watched.name:
                 self.resources.reload_texture(name, repeat)
                 files.update(self.resources.texture_files(name, repeat))
-        watched.files = frozenset(files)
+        watched.slow_files = frozenset(files)
         watched.retry_dirs = frozenset()
 
     def _reload_cubemap(self, watched: _Watched) -> None:
         self.resources.reload_cubemap(watched.name)
-        watched.files = frozenset(self.resources.cubemap_files(watched.name))
+        watched.slow_files = frozenset(self.resources.cubemap_files(watched.name))
         watched.retry_dirs = frozenset()
 
     def _failed(
@@ -320,8 +343,10 @@ class HotReloader:
         watched = self._watched[key]
         # Keep watching what worked before as well as what the broken version names, and
         # the folders, so that creating a missing file retries the build.
-        watched.files = watched.files | sources
-        folders = {p.parent for p in watched.files}
+        if watched.kind == PROGRAM:
+            watched.files = watched.files | sources
+            watched.slow_files = watched.slow_files - sources
+        folders = {p.parent for p in watched.all_files}
         if watched.kind == PROGRAM:  # a missing include may appear in any shader folder
             folders.update(_folders_under(self.resources.shader_roots))
         watched.retry_dirs = frozenset(folders)
@@ -371,7 +396,7 @@ class HotReloader:
             if reload.error is None:
                 continue
             previous = before.get(reload.resource)
-            edited = changed & self._watched[reload.resource].files
+            edited = changed & self._watched[reload.resource].all_files
             if previous is not None and previous.message == reload.error.message and not edited:
                 continue
             failures.setdefault(reload.error.message, []).append(reload.resource)

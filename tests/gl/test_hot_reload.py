@@ -3,6 +3,8 @@
 Each test renders the demo world from temporary copies of ``shaders/`` and ``assets/`` at a
 tiny size, drives :class:`HotReloader` on a simulated clock (one frame = 1/60 s) and edits
 the files the way editors do. Frames are read back and compared pixel for pixel.
+Textures and stages that do not exist are swept every fourth poll, so edits to them may
+take up to three frames longer to be seen.
 """
 
 from __future__ import annotations
@@ -77,8 +79,14 @@ class Scene:
             pipeline.only(passes)
         self.renderer = Renderer(ctx, self.resources, pipeline)
         self.target = OffscreenTarget(ctx, SIZE)
+        # Only the simulated clock counts (not file ages), so a slow machine cannot settle a
+        # change earlier than the test expects.
         self.reloader = HotReloader(
-            self.resources, debounce=DEBOUNCE, interval=0.0, clock=lambda: self.now
+            self.resources,
+            debounce=DEBOUNCE,
+            interval=0.0,
+            clock=lambda: self.now,
+            trust_mtime=False,
         )
         self.reloads: list[Reload] = []
         # Textures load on first use, during a frame; the next poll starts watching them.
@@ -103,6 +111,14 @@ class Scene:
             if predicate(self.frame()):
                 return n
         raise AssertionError(f"no frame within {limit} frames showed the change")
+
+    def until_reloaded(self, count: int, limit: int = 12) -> None:
+        """Draw frames until ``count`` reloads have happened in all; fail after ``limit``."""
+        for _ in range(limit):
+            self.frame()
+            if len(self.reloads) >= count:
+                return
+        raise AssertionError(f"{len(self.reloads)} reloads after {limit} frames, not {count}")
 
     def wait_out_debounce(self) -> None:
         """See the change, then let the quiet period pass without drawing (a tight loop)."""
@@ -485,8 +501,7 @@ def test_texture_and_cube_map_reloads_leak_nothing(ctx, shader_copy: Path, asset
                 Image.new("RGB", (512, 512), (200, 40 + i, 40)).save(rock)
             face = asset_copy / "cubemaps" / "sky" / "px.png"
             face.write_bytes(face.read_bytes())  # touched: the cube map reloads too
-            scene.wait_out_debounce()
-            scene.frame()
+            scene.until_reloaded(2 * (i + 1))
         assert len(scene.reloads) == 12 and all(r.ok for r in scene.reloads)
         assert scene.resources.gpu_bytes() == gpu_bytes
         assert live_gl_objects("Texture") == textures

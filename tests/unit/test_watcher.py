@@ -1,4 +1,8 @@
-"""The polling watcher: what counts as a change, and the debounce, on a simulated clock."""
+"""The polling watcher: what counts as a change, and the debounce, on a simulated clock.
+
+Most tests turn ``trust_mtime`` off so that only the simulated clock decides; the tests
+of the file-age shortcut and of slow paths say so in their names.
+"""
 
 from __future__ import annotations
 
@@ -41,7 +45,7 @@ def test_signature_changes_for_every_way_an_editor_saves(shader: Path, tmp_path:
 
 
 def test_a_change_is_reported_once_after_the_quiet_period(shader: Path) -> None:
-    watcher = PollingWatcher(debounce=DEBOUNCE)
+    watcher = PollingWatcher(debounce=DEBOUNCE, trust_mtime=False)
     watcher.watch([shader])
     assert watcher.poll(0.0) == []
     shader.write_text("void main() { }\n")
@@ -54,7 +58,7 @@ def test_a_change_is_reported_once_after_the_quiet_period(shader: Path) -> None:
 
 
 def test_writes_in_quick_succession_restart_the_quiet_period(shader: Path) -> None:
-    watcher = PollingWatcher(debounce=DEBOUNCE, max_wait=10.0)
+    watcher = PollingWatcher(debounce=DEBOUNCE, max_wait=10.0, trust_mtime=False)
     watcher.watch([shader])
     now = 0.0
     for i in range(6):
@@ -65,7 +69,7 @@ def test_writes_in_quick_succession_restart_the_quiet_period(shader: Path) -> No
 
 
 def test_a_file_that_never_stops_changing_is_reported_after_max_wait(shader: Path) -> None:
-    watcher = PollingWatcher(debounce=DEBOUNCE, max_wait=0.2)
+    watcher = PollingWatcher(debounce=DEBOUNCE, max_wait=0.2, trust_mtime=False)
     watcher.watch([shader])
     reported_at = None
     for step in range(20):
@@ -80,7 +84,7 @@ def test_a_file_that_never_stops_changing_is_reported_after_max_wait(shader: Pat
 def test_briefly_missing_file_is_one_change_and_deleted_file_is_reported(
     shader: Path, tmp_path: Path
 ) -> None:
-    watcher = PollingWatcher(debounce=DEBOUNCE)
+    watcher = PollingWatcher(debounce=DEBOUNCE, trust_mtime=False)
     watcher.watch([shader])
     shader.unlink()
     assert watcher.poll(0.0) == []
@@ -96,7 +100,7 @@ def test_changes_to_several_files_are_batched(tmp_path: Path) -> None:
     files = [tmp_path / f"{name}.png" for name in ("px", "nx", "py")]
     for f in files:
         f.write_bytes(b"0")
-    watcher = PollingWatcher(debounce=DEBOUNCE)
+    watcher = PollingWatcher(debounce=DEBOUNCE, trust_mtime=False)
     watcher.watch(files)
     files[0].write_bytes(b"11")
     assert watcher.poll(0.0) == []
@@ -107,7 +111,7 @@ def test_changes_to_several_files_are_batched(tmp_path: Path) -> None:
 
 def test_missing_paths_and_folders_can_be_watched(tmp_path: Path) -> None:
     later = tmp_path / "later.geom"
-    watcher = PollingWatcher(debounce=DEBOUNCE)
+    watcher = PollingWatcher(debounce=DEBOUNCE, trust_mtime=False)
     watcher.watch([later, tmp_path])
     later.write_text("// a new stage\n")
     assert settle(watcher, 0.0) == sorted([later, tmp_path])
@@ -116,7 +120,7 @@ def test_missing_paths_and_folders_can_be_watched(tmp_path: Path) -> None:
 def test_rewatching_keeps_history_and_forgets_dropped_paths(shader: Path, tmp_path: Path) -> None:
     other = tmp_path / "b.frag"
     other.write_text("b")
-    watcher = PollingWatcher(debounce=DEBOUNCE)
+    watcher = PollingWatcher(debounce=DEBOUNCE, trust_mtime=False)
     watcher.watch([shader, other])
     shader.write_text("changed, and not yet seen")
     watcher.watch([shader])  # still watched: the change is not swallowed by the new baseline
@@ -128,3 +132,39 @@ def test_rewatching_keeps_history_and_forgets_dropped_paths(shader: Path, tmp_pa
 def test_bad_settings_are_rejected() -> None:
     with pytest.raises(ValueError, match="debounce"):
         PollingWatcher(debounce=0.5, max_wait=0.1)
+
+
+def test_a_change_already_older_than_the_debounce_is_reported_at_first_sight(
+    shader: Path,
+) -> None:
+    watcher = PollingWatcher(debounce=0.2)
+    watcher.watch([shader])
+    shader.write_text("void main() { /* fresh */ }\n")
+    assert watcher.poll(0.0) == []  # written just now: it may still be being written
+    other = PollingWatcher(debounce=0.2)
+    other.watch([shader])
+    shader.write_text("void main() { /* then left alone */ }\n")
+    time.sleep(0.25)  # e.g. a slow frame between the save and the next sweep
+    assert other.poll(0.0) == [shader]
+
+
+def test_slow_paths_are_statted_every_few_sweeps_then_followed_closely(tmp_path: Path) -> None:
+    fast, slow = tmp_path / "a.frag", tmp_path / "rock.png"
+    fast.write_text("a")
+    slow.write_bytes(b"png")
+    watcher = PollingWatcher(debounce=DEBOUNCE, trust_mtime=False, slow_every=4)
+    watcher.watch([fast], slow=[slow])
+    assert watcher.poll(0.0) == []  # sweep 1
+    slow.write_bytes(b"png, repainted")
+    now = 0.0
+    for _ in range(2):  # sweeps 2 and 3 skip the slow path
+        now += 0.01
+        assert watcher.poll(now) == []
+        assert not watcher.pending
+    now += 0.01
+    assert watcher.poll(now) == [] and watcher.pending  # sweep 4 sees it
+    slow.write_bytes(b"png, repainted again")
+    now += 0.01
+    watcher.poll(now)  # sweep 5: followed although it is not a slow turn
+    assert watcher.poll(now + DEBOUNCE / 2) == []  # the second write restarted the quiet
+    assert watcher.poll(now + DEBOUNCE + 0.001) == [slow]
