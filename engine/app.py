@@ -160,6 +160,8 @@ class App:
         self._bindings: dict[int, str] = {}
         self._commands: dict[int, Callable[[], None]] = {}
         self._overlay_entity: int | None = None
+        self._overlay: OverlayState | None = None  # the component on that entity
+        self._stats: FrameStats | None = None
         self._quit = False
         self._screenshot = False
         self._first_input = True
@@ -192,9 +194,9 @@ class App:
 
     @property
     def overlay(self) -> OverlayState:
-        if self._overlay_entity is None:
+        if self._overlay is None:
             raise TarnError("the app's window is not open")
-        return self.world.component(self._overlay_entity, OverlayState)
+        return self._overlay
 
     def add_between_frames(self, callback: BetweenFrames) -> None:
         """Run ``callback(app)`` every frame after input and before the systems.
@@ -264,7 +266,7 @@ class App:
         handles.processors.clear()
         if self._overlay_entity is not None:
             self.world.delete_entity(self._overlay_entity)
-            self._overlay_entity = None
+            self._overlay_entity = self._overlay = self._stats = None
         if handles.renderer is not None:
             handles.renderer.release()
             handles.renderer = None
@@ -303,8 +305,11 @@ class App:
                     self.world.add_component(entity, FlyCamera())
 
     def _install_overlay(self) -> None:
-        state = OverlayState(help=self.options.show_help, help_lines=list(HELP_LINES))
-        self._overlay_entity = self.world.create_entity(Name("app-overlay"), state, FrameStats())
+        self._overlay = OverlayState(help=self.options.show_help, help_lines=list(HELP_LINES))
+        self._stats = FrameStats()
+        self._overlay_entity = self.world.create_entity(
+            Name("app-overlay"), self._overlay, self._stats
+        )
 
     # ---- the frame -------------------------------------------------------------------
 
@@ -387,12 +392,12 @@ class App:
 
     def _refresh_stats(self, now: float, force: bool = False) -> None:
         """Copy loop and pipeline numbers into FrameStats while the stats overlay shows."""
-        if self._overlay_entity is None or not self.overlay.stats:
+        stats = self._stats
+        if stats is None or self._overlay is None or not self._overlay.stats:
             return
         if not force and now - self._last_refresh < STATS_REFRESH_S:
             return
         self._last_refresh = now
-        stats = self.world.component(self._overlay_entity, FrameStats)
         recent = [t for t in self._frame_starts if now - t <= FPS_WINDOW_S]
         if len(recent) >= 2:
             stats.fps = (len(recent) - 1) / max(1e-9, recent[-1] - recent[0])

@@ -9,10 +9,12 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from engine.errors import TarnError
-from game import demo, paths
+from game import demo, paths, play
 from game.still import DEFAULT_PASSES, StillOptions, render_still
 
 log = logging.getLogger("game")
+
+COMMANDS = ("play", "render")
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -52,6 +54,15 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m game", description="The Tarn demo level.")
     parser.add_argument("-v", "--verbose", action="store_true", help="log more")
     sub = parser.add_subparsers(dest="command")
+
+    window = sub.add_parser("play", help="play the demo level in a window (the default)")
+    window.add_argument("--size", type=parse_size, default=(1280, 720), metavar="WxH")
+    window.add_argument("--fullscreen", action="store_true", help="fill the screen")
+    window.add_argument("--no-vsync", action="store_true", help="do not wait for the display")
+    window.add_argument(
+        "--frames", type=parse_frames, default=None, metavar="N", help="quit after N frames"
+    )
+    add_camera_options(window)
 
     render = sub.add_parser("render", help="render one frame headless and write a PNG")
     render.add_argument("--out", type=Path, default=Path("shot.png"))
@@ -118,6 +129,44 @@ def shader_roots(args: argparse.Namespace) -> tuple[Path, ...]:
     return (args.shaders,)
 
 
+def parse_frames(text: str) -> int:
+    try:
+        frames = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--frames needs a whole number, got {text!r}") from None
+    if frames < 1:
+        raise argparse.ArgumentTypeError(f"--frames must be at least 1, got {frames}")
+    return frames
+
+
+def check_camera(args: argparse.Namespace) -> None:
+    if not -90.0 <= args.pitch <= 90.0:
+        raise TarnError(f"--pitch must be within -90..90 degrees, got {args.pitch}")
+    if not 1.0 <= args.fov <= 179.0:
+        raise TarnError(f"--fov must be within 1..179 degrees, got {args.fov}")
+
+
+def run_play(args: argparse.Namespace) -> int:
+    check_camera(args)
+    options = play.PlayOptions(
+        size=args.size,
+        fullscreen=args.fullscreen,
+        vsync=not args.no_vsync,
+        frames=args.frames,
+        camera=demo.CameraStart(args.camera_pos, args.yaw, args.pitch, args.fov),
+    )
+    return play.run_play(options)
+
+
+def with_default_command(argv: Sequence[str]) -> list[str]:
+    """Insert ``play`` when no command is named: ``python -m game --size 640x360`` plays."""
+    args = list(argv)
+    if any(a in ("-h", "--help") for a in args) or any(a in COMMANDS for a in args):
+        return args
+    leading = [a for a in args if a in ("-v", "--verbose")]
+    return leading + ["play"] + [a for a in args if a not in ("-v", "--verbose")]
+
+
 def run_render(args: argparse.Namespace) -> int:
     options = StillOptions(
         size=args.size,
@@ -137,11 +186,14 @@ def run_render(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(with_default_command(sys.argv[1:] if argv is None else argv))
     logging.basicConfig(
         level=logging.DEBUG if args.verbose else logging.INFO, format="%(levelname)s %(message)s"
     )
+    logging.getLogger("PIL").setLevel(logging.INFO)  # -v is for our logs, not PNG chunk traces
     try:
+        if args.command == "play":
+            return run_play(args)
         if args.command == "render":
             return run_render(args)
         parser.print_help()

@@ -32,13 +32,13 @@ class Presenter:
             if self._vao is not None:
                 self._vao.release()
             self._vao = self.ctx.vertex_array(program, [])
+            if "u_frame" in program:
+                program["u_frame"].value = 0  # the frame is always bound to unit 0
         framebuffer.use()
         framebuffer.viewport = (0, 0, *size)
         # A plain copy: nothing to test against or blend with.
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
         texture.use(0)
-        if "u_frame" in program:
-            program["u_frame"].value = 0
         self._vao.render(moderngl.TRIANGLES, vertices=3)
         self.ctx.enable(moderngl.DEPTH_TEST)
 

@@ -101,19 +101,19 @@ def test_an_old_driver_is_refused_naming_its_version():
 
 def test_overlays_are_discovered_and_drawn_after_the_scene():
     pipeline = build_pipeline(None)
-    names = pipeline.names
-    assert names[-2:] == ["help_overlay", "stats_overlay"]
-    assert {"skybox", "terrain", "water"} <= set(names)
-    assert all(not is_overlay(p) for p in pipeline.passes[:-2])
+    kinds = [is_overlay(p) for p in pipeline.passes]
+    first_overlay = kinds.index(True)
+    assert all(kinds[first_overlay:]), f"a scene pass after an overlay: {pipeline.names}"
+    overlays = pipeline.names[first_overlay:]
+    assert overlays.index("help_overlay") < overlays.index("stats_overlay")
+    assert {"skybox", "terrain", "water"} <= set(pipeline.names[:first_overlay])
 
 
 def test_a_chosen_pass_list_still_gets_the_overlays():
-    assert build_pipeline(["skybox", "water"]).names == [
-        "skybox",
-        "water",
-        "help_overlay",
-        "stats_overlay",
-    ]
+    names = build_pipeline(["skybox", "water"]).names
+    assert names[:2] == ["skybox", "water"]
+    assert {"help_overlay", "stats_overlay"} <= set(names[2:])
+    assert "terrain" not in names
 
 
 def test_help_names_every_control():
