@@ -233,3 +233,16 @@ class FrameStats:
     scene_time: float = 0.0
     paused: bool = False
     revision: int = 0
+
+
+@dataclass
+class ReloadErrors:
+    """Hot-reload errors the window shows in a red banner until the files are fixed.
+
+    ``messages`` are ``file:line: message`` lines, paths relative to the shader or asset
+    roots; the last good version of each resource is still drawing meanwhile. ``revision``
+    grows on every change, so the banner re-lays out its text only then.
+    """
+
+    messages: list[str] = field(default_factory=list)
+    revision: int = 0

@@ -63,6 +63,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--frames", type=parse_frames, default=None, metavar="N", help="quit after N frames"
     )
     add_camera_options(window)
+    add_shaders_option(window)
+    window.add_argument(
+        "--no-hot-reload",
+        action="store_true",
+        help="do not watch shaders and textures for changes (on by default while playing)",
+    )
 
     render = sub.add_parser("render", help="render one frame headless and write a PNG")
     render.add_argument("--out", type=Path, default=Path("shot.png"))
@@ -154,6 +160,8 @@ def run_play(args: argparse.Namespace) -> int:
         vsync=not args.no_vsync,
         frames=args.frames,
         camera=demo.CameraStart(args.camera_pos, args.yaw, args.pitch, args.fov),
+        hot_reload=not args.no_hot_reload,
+        shader_roots=shader_roots(args),
     )
     return play.run_play(options)
 

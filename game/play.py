@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from engine.app import App, AppOptions
+from engine.reload_step import HotReloadStep
 from engine.resources.finder import AssetFinder
 from engine.window import DisplayUnavailable, display_problem
 from engine.world import World
@@ -26,6 +27,8 @@ class PlayOptions:
     frames: int | None = None
     camera: demo.CameraStart = field(default_factory=demo.CameraStart)
     still_path: Path = FALLBACK_STILL
+    hot_reload: bool = True  # watch shaders and textures; reload them while playing
+    shader_roots: tuple[Path, ...] = (paths.SHADERS,)
 
 
 def say(message: str) -> None:
@@ -49,7 +52,7 @@ def run_play(options: PlayOptions) -> int:
     app = App(
         world,
         AssetFinder([paths.ASSETS]),
-        [paths.SHADERS],
+        list(options.shader_roots),
         AppOptions(
             size=options.size,
             fullscreen=options.fullscreen,
@@ -58,17 +61,24 @@ def run_play(options: PlayOptions) -> int:
         ),
         notify=say,
     )
+    reload_step = HotReloadStep() if options.hot_reload else None
+    if reload_step is not None:
+        app.add_between_frames(reload_step)
     try:
         return app.run()
     except DisplayUnavailable as exc:
         return render_fallback(options, str(exc))
     finally:
+        if reload_step is not None:
+            reload_step.close()
         world.delete()
 
 
 def render_fallback(options: PlayOptions, reason: str) -> int:
     say(f"no display ({reason}): rendering a still of the demo level instead of a window")
-    image = render_still(StillOptions(size=options.size, camera=options.camera))
+    image = render_still(
+        StillOptions(size=options.size, camera=options.camera, shader_roots=options.shader_roots)
+    )
     image.save(options.still_path)
     say(f"wrote {options.still_path.resolve()} ({image.width}x{image.height})")
     return 0

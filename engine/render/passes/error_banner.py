@@ -1,0 +1,88 @@
+"""ErrorBannerPass: a red banner with the hot-reload errors, over the picture, until fixed."""
+
+from __future__ import annotations
+
+import textwrap
+from typing import ClassVar
+
+from engine.components import OverlayState, ReloadErrors
+from engine.render.frame import Frame
+from engine.render.pass_base import RenderPass
+from engine.render.text import TextRenderer, overlay_font_px
+
+MARGIN = 12
+PADDING = 8
+MAX_LINES = 12  # beyond this the log has the rest; the picture must stay visible
+RED = (0.72, 0.04, 0.04, 0.92)
+WHITE = (1.0, 1.0, 1.0, 1.0)
+PALE = (1.0, 0.86, 0.86, 1.0)
+HEADLINE = "reload failed - still drawing the last good version; fix the file and save"
+
+
+class ErrorBannerPass(RenderPass):
+    """Draw the first :class:`ReloadErrors` along the bottom of the screen, if it has any.
+
+    Drawn after every other pass, overlays included, so nothing covers it. With no such
+    component (a still, or hot reload off) it draws nothing.
+    """
+
+    name = "error_banner"
+    after = ("skybox", "terrain", "water", "reflective", "help_overlay", "stats_overlay")
+    query = (ReloadErrors,)
+    programs = ("text",)
+    overlay: ClassVar[bool] = True  # drawn over the picture; not a scene pass to toggle
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.text: TextRenderer | None = None
+        self._key: tuple[int, int, int] | None = None
+        self._lines: list[str] = []
+
+    def render(self, frame: Frame) -> None:
+        errors = next((e for _, e in frame.world.query_one(ReloadErrors)), None)
+        if errors is None or not errors.messages:
+            return
+        ratio = next((s.pixel_ratio for _, s in frame.world.query_one(OverlayState)), 1.0)
+        size = overlay_font_px(frame.viewport[1], ratio)
+        if self.text is None or self.text.size_px != size:
+            self.release()
+            assert self.ctx is not None and self.resources is not None, "setup() not called"
+            self.text = TextRenderer(self.ctx, self.resources, size)
+        margin = round(MARGIN * ratio)
+        key = (errors.revision, frame.viewport[0], size)
+        if key != self._key:
+            columns = (frame.viewport[0] - 2 * (margin + PADDING)) // self.text.atlas.cell[0]
+            self._lines = banner_lines(errors.messages, max(20, columns))
+            self._key = key
+        _, height = self.text.measure(self._lines, PADDING)
+        y = max(0, frame.viewport[1] - height - margin)
+        colours = [WHITE] + [PALE] * (len(self._lines) - 1)
+        self.text.draw(
+            frame.target,
+            frame.viewport,
+            self._lines,
+            (margin, y),
+            background=RED,
+            colours=colours,
+            padding=PADDING,
+        )
+
+    def release(self) -> None:
+        if self.text is not None:
+            self.text.release()
+            self.text = None
+        self._key = None
+
+
+def banner_lines(messages: list[str], columns: int, max_lines: int = MAX_LINES) -> list[str]:
+    """The headline, then each message wrapped to ``columns``; the rest cut with a count."""
+    lines = textwrap.wrap(HEADLINE, columns) or [HEADLINE]
+    body: list[str] = []
+    for message in messages:
+        for line in message.splitlines() or [message]:
+            body += textwrap.wrap(line, columns, subsequent_indent="    ") or [""]
+    room = max(1, max_lines - len(lines))
+    if len(body) > room:
+        hidden = len(body) - (room - 1)
+        body = body[: room - 1] + [f"... and {hidden} more lines (see the log)"]
+    return lines + body
