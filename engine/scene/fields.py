@@ -88,11 +88,17 @@ class FieldType:
         return []
 
 
+# Components store float32: anything larger would turn into infinity there.
+MAX_MAGNITUDE = 1e30
+
+
 def _number(value: Any) -> float | int:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise Invalid("a number", value)
     if isinstance(value, float) and not math.isfinite(value):
         raise Invalid("a finite number", value)
+    if abs(value) > MAX_MAGNITUDE:
+        raise Invalid("a number no larger than 1e30", value)
     return value
 
 
@@ -200,7 +206,7 @@ class Vector(FieldType):
         if self.minimum is not None and self.maximum is not None:
             text += f", each from {_fmt(self.minimum)} to {_fmt(self.maximum)}"
         if self.nonzero:
-            text += ", none of them 0"
+            text += ", none of them 0 (or within 1e-6 of it)"
         return text
 
     def parse(self, value: Any) -> list[float]:
@@ -215,7 +221,7 @@ class Vector(FieldType):
             if (
                 (self.minimum is not None and number < self.minimum)
                 or (self.maximum is not None and number > self.maximum)
-                or (self.nonzero and number == 0.0)
+                or (self.nonzero and abs(number) < 1e-6)  # a flat scale has no normals
             ):
                 raise Invalid(self.expected, item, subpath=(i,))
             out.append(number)

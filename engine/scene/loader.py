@@ -377,6 +377,7 @@ class _Load:
             base = prefabs[prefab_name]
 
         components = dict(base)
+        broken: set[str] = set()  # tables with problems: not also reported as missing
         for key, value in table.items():
             if key in ENTITY_KEYS:
                 continue
@@ -391,7 +392,9 @@ class _Load:
             )
             if values is not None:
                 components[key] = values
-        self._entity_rules(where, components, index, name)
+            else:
+                broken.add(key)
+        self._entity_rules(where, components, broken, index, name)
         return EntityDef(name, components, prefab_name)
 
     def _spec(
@@ -503,12 +506,14 @@ class _Load:
                 return None
         return values
 
-    def _entity_rules(self, where: str, components: ComponentValues, index: int, name: str) -> None:
+    def _entity_rules(
+        self, where: str, components: ComponentValues, broken: set[str], index: int, name: str
+    ) -> None:
         """Cross-component rules: a marker is drawn only with everything its pass queries."""
         for key in components:
             spec = COMPONENTS[key]
             for needed in spec.requires:
-                if needed not in components:
+                if needed not in components and needed not in broken:
                     self.add(
                         where,
                         needed,
