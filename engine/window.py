@@ -111,7 +111,7 @@ def open_window(options: WindowOptions) -> tuple[pyglet.window.Window, moderngl.
     except BaseException:
         window.close()
         raise
-    log.info(
+    log.debug(
         "OpenGL %s on %s",
         ctx.info.get("GL_VERSION", ctx.version_code),
         ctx.info.get("GL_RENDERER", "?"),
