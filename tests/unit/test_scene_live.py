@@ -106,7 +106,7 @@ def test_components_are_added_and_removed_and_runtime_ones_kept(world: World):
     eye = ids(world)["camera"]
     world.add_component(eye, FlyCamera(speed=99.0))
     edited = BASE.replace("water = {}\n", "").replace(
-        'camera = { position', 'light = { radius = 5.0 }\ncamera = { position'
+        "camera = { position", "light = { radius = 5.0 }\ncamera = { position"
     )
     apply_scene(world, scene(edited))
     assert world.try_component(pond, Water) is None

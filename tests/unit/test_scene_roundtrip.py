@@ -39,9 +39,7 @@ PASSES = ["skybox", "terrain", "water", "reflective", "vignette"]
 
 
 def reload(text: str, path: Path | None = None) -> Scene:
-    return loads_scene(
-        text, path=path, asset_roots=[ASSETS], shader_roots=[SHADERS], passes=PASSES
-    )
+    return loads_scene(text, path=path, asset_roots=[ASSETS], shader_roots=[SHADERS], passes=PASSES)
 
 
 def fresh_world_from(scene: Scene) -> World:
