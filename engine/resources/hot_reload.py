@@ -107,7 +107,9 @@ class HotReloader:
     """Watch every program, texture and cube map ``resources`` has loaded; reload on change.
 
     ``debounce`` is the quiet period a change must settle for (editors write a save in
-    several steps); ``interval`` caps how often :meth:`poll` stats the files.
+    several steps); ``interval`` caps how often :meth:`poll` stats the files while nothing
+    is changing. ``trust_mtime`` lets a file's own modification time count towards the quiet
+    period (see :mod:`engine.resources.watcher`); tests on a simulated clock turn it off.
     """
 
     def __init__(
@@ -163,7 +165,8 @@ class HotReloader:
             return []
         self._finish_trials()  # a frame has been drawn since the last poll
         now = self._clock() if now is None else now
-        if now - self._last_sweep < self.interval:
+        # While a change waits out its quiet period, sweep every frame: it settles sooner.
+        if now - self._last_sweep < self.interval and not self._watcher.pending:
             return []
         self._last_sweep = now
         self._sync()
