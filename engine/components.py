@@ -162,7 +162,7 @@ class Reflective:
     tint: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
     def __post_init__(self) -> None:
-        self.tint = tuple(float(c) for c in self.tint)  # type: ignore[assignment]
+        self.tint = tuple(map(float, self.tint))  # type: ignore[assignment]
 
 
 @dataclass

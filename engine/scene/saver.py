@@ -141,9 +141,10 @@ def scene_document(scene: Scene) -> dict[str, Any]:
 
 def dumps_scene(scene: Scene) -> str:
     """TOML text for ``scene``; short arrays are folded onto one line for people to read."""
-    raw = tomli_w.dumps(scene_document(scene))
+    document = scene_document(scene)
+    raw = tomli_w.dumps(document)
     text = _fold_arrays(raw)
-    if tomllib.loads(text) != tomllib.loads(raw):  # folding must never change the data
+    if tomllib.loads(text) != document:  # folding (or writing) must never change the data
         log.warning("array folding changed the document; writing it unfolded")
         return raw
     return text

@@ -171,6 +171,15 @@ def _build_mesh(values: dict[str, Any]) -> Mesh:
     return Mesh(values["kind"], values["source"] or None, dict(values["params"]))
 
 
+def _build_transform(values: dict[str, Any]) -> Transform:
+    # Transform copies its vectors into new float32 arrays: no copy needed here.
+    return Transform(values["position"], values["rotation"], values["scale"])
+
+
+def _build_camera(values: dict[str, Any]) -> Camera:
+    return Camera(**values)  # every field is a number but the position, which it copies
+
+
 def _build_light(values: dict[str, Any]) -> Light:
     return Light(values["position"], tuple(values["colour"]), values["radius"])
 
@@ -193,6 +202,7 @@ COMPONENT_SPECS: tuple[ComponentSpec, ...] = (
             Field("scale", Vector(3, nonzero=True), [1.0, 1.0, 1.0]),
         ),
         doc="where the entity is: position, Euler rotation in degrees, scale",
+        build=_build_transform,
     ),
     ComponentSpec(
         "mesh",
@@ -235,6 +245,7 @@ COMPONENT_SPECS: tuple[ComponentSpec, ...] = (
         ),
         doc="a perspective camera; the first active one draws the frame",
         check=_check_camera,
+        build=_build_camera,
     ),
     ComponentSpec(
         "light",
