@@ -8,11 +8,15 @@ times, and the loop notes when the first frame drawn with the new program has fi
 program) and ``include/lighting.glsl`` (two programs include it). The figures include the
 debounce (``--debounce``), the sweep interval, the compile and the frame itself.
 
-Idle cost: with nothing changing, the reloader sweeps at the frame rate; one-second windows
-with sweeps alternate with windows that only sleep, and the process CPU time of each gives
-the watcher's share of one core (median of the windows).
+Idle cost: with nothing changing, the loop calls ``poll()`` at the frame rate; one-second
+windows of that alternate with windows that only sleep, and the difference of the medians
+of the process CPU time is the reloader's share of one core ("process"); the "poll wall"
+figure is the mean wall time of a ``poll()`` call times the frame rate, an upper bound that
+also counts time the process was preempted. Both are shown for the default sweep interval
+and for a sweep on every frame.
 
-    python tools/bench_reload.py [--edits 50] [--idle-seconds 10] [--json reload.json]
+    python tools/bench_reload.py [--edits 50] [--idle-seconds 10] [--passes skybox]
+                                 [--json reload.json]
 """
 
 from __future__ import annotations
@@ -89,15 +93,17 @@ def _writer(conn: Connection, path: str) -> None:
 
 
 class Scene:
-    def __init__(self, shaders: Path, size: tuple[int, int], debounce: float) -> None:
+    def __init__(
+        self, shaders: Path, size: tuple[int, int], debounce: float, passes: list[str]
+    ) -> None:
         self.ctx = create_headless_context()
         self.size = size
         self.world = World()
         demo.build_demo(self.world, demo.CameraStart(pitch=10.0))
         self.resources = ResourceManager(self.ctx, AssetFinder([paths.ASSETS]), [shaders])
-        self.renderer = Renderer(
-            self.ctx, self.resources, Pipeline.from_names(["skybox", "terrain", "water"])
-        )
+        pipeline = Pipeline.from_names(["skybox", "terrain", "water"])
+        pipeline.only(passes)
+        self.renderer = Renderer(self.ctx, self.resources, pipeline)
         self.target = OffscreenTarget(self.ctx, size)
         self.reloader = HotReloader(self.resources, debounce=debounce)
         self.draw()
@@ -191,14 +197,23 @@ def measure_latency(
     }
 
 
-def measure_idle(scene: Scene, seconds: float, fps: float, interval: float) -> dict:
-    """CPU share of one core: polling windows against sleeping windows, alternated.
+def measure_idle(
+    scene: Scene, seconds: float, fps: float, interval: float, draw_sky: bool = False
+) -> dict:
+    """CPU share of one core: windows that poll against windows that do not, alternated.
 
     The loop calls ``poll()`` at ``fps``; the reloader sweeps at most once per ``interval``.
-    Each window is one second; the process CPU time of a sleeping window is what the loop
-    costs without the reloader, so the difference of the medians is the reloader's cost.
+    Each window is one second; the process CPU time of a window without polls is what the
+    loop costs without the reloader, so the difference of the medians is the reloader's.
+    With ``draw_sky`` every tick also draws a frame of the sky pass alone, as a game loop
+    wakes up for a frame's work (on this VM the first system call after a sleep costs tens
+    of microseconds; in a loop without other work the reloader's ``stat`` pays it).
     """
     scene.reloader.interval = interval
+    pipeline = scene.renderer.pipeline
+    enabled = {p.name: p.enabled for p in pipeline.passes}
+    if draw_sky:
+        pipeline.only(["skybox"])
     period = 1.0 / fps
     polling: list[float] = []
     sleeping: list[float] = []
@@ -210,9 +225,12 @@ def measure_idle(scene: Scene, seconds: float, fps: float, interval: float) -> d
         cpu0, wall0 = time.process_time(), time.perf_counter()
         while time.perf_counter() - wall0 < 1.0:
             tick = time.perf_counter()
+            if draw_sky:
+                scene.draw()
             if is_polling:
+                before = time.perf_counter()
                 scene.reloader.poll()
-                poll_us.append((time.perf_counter() - tick) * 1e6)
+                poll_us.append((time.perf_counter() - before) * 1e6)
             time.sleep(max(0.0, period - (time.perf_counter() - tick)))
         wall = time.perf_counter() - wall0
         share = (time.process_time() - cpu0) / wall * 100.0
@@ -220,7 +238,10 @@ def measure_idle(scene: Scene, seconds: float, fps: float, interval: float) -> d
         if is_polling:
             polled_for += wall
     sweeps_per_second = (scene.reloader.sweeps - sweeps_before) / polled_for
+    for render_pass in pipeline.passes:
+        render_pass.enabled = enabled[render_pass.name]
     return {
+        "loop": "sky frame + poll" if draw_sky else "poll only",
         "interval_ms": interval * 1e3,
         "watched_paths": len(scene.reloader.watched_files()),
         "polls_per_second": fps,
@@ -240,6 +261,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fps", type=float, default=60.0)
     parser.add_argument("--size", default="320x180", metavar="WxH")
     parser.add_argument("--debounce", type=float, default=DEFAULT_DEBOUNCE, metavar="SECONDS")
+    parser.add_argument(
+        "--passes",
+        default="skybox,terrain,water",
+        metavar="A,B",
+        help="passes to draw; skybox alone leaves out the terrain's cost on a CPU renderer",
+    )
     parser.add_argument("--seed", type=int, default=4)
     parser.add_argument("--json", type=Path, default=None, metavar="PATH")
     args = parser.parse_args(argv)
@@ -248,11 +275,13 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         shaders = Path(tmp) / "shaders"
         shutil.copytree(paths.SHADERS, shaders)
-        scene = Scene(shaders, size, args.debounce)  # type: ignore[arg-type]
+        passes = [name.strip() for name in args.passes.split(",") if name.strip()]
+        scene = Scene(shaders, size, args.debounce, passes)  # type: ignore[arg-type]
         try:
             results = {
                 "settings": {
                     "size": args.size,
+                    "passes": passes,
                     "fps": args.fps,
                     "debounce_ms": args.debounce * 1e3,
                     "renderer": scene.ctx.info.get("GL_RENDERER", "?"),
@@ -268,6 +297,9 @@ def main(argv: list[str] | None = None) -> int:
                 "idle": {
                     "default": measure_idle(scene, args.idle_seconds, args.fps, DEFAULT_INTERVAL),
                     "every_frame": measure_idle(scene, args.idle_seconds, args.fps, 0.0),
+                    "default_in_frame_loop": measure_idle(
+                        scene, args.idle_seconds, args.fps, DEFAULT_INTERVAL, draw_sky=True
+                    ),
                 },
             }
         finally:
@@ -282,8 +314,8 @@ def main(argv: list[str] | None = None) -> int:
 def print_table(results: dict) -> None:
     s = results["settings"]
     print(
-        f"hot reload: {s['size']}, frames paced to {s['fps']:.0f} fps, "
-        f"debounce {s['debounce_ms']:.0f} ms, {s['renderer']}"
+        f"hot reload: {s['size']}, passes {','.join(s['passes'])}, frames paced to "
+        f"{s['fps']:.0f} fps, debounce {s['debounce_ms']:.0f} ms, {s['renderer']}"
     )
     print(
         f"{'edit: write -> new frame done':<32}{'median':>9}{'p90':>9}{'max':>9}"
@@ -297,14 +329,15 @@ def print_table(results: dict) -> None:
         )
     print(
         f"{'idle, poll() at the frame rate':<32}{'sweeps/s':>9}{'paths':>7}{'us/poll':>9}"
-        f"{'CPU% by poll time':>19}{'CPU% by process':>17}"
+        f"{'CPU% (poll wall)':>18}{'CPU% (process)':>16}"
     )
-    for name, row in results["idle"].items():
-        label = f"{name} (interval {row['interval_ms']:.0f} ms)"
+    for row in results["idle"].values():
+        every = f"{row['interval_ms']:.0f} ms" if row["interval_ms"] else "every poll"
+        label = f"{row['loop']}, sweep {every}"
         print(
             f"{label:<32}{row['sweeps_per_second']:>9.1f}{row['watched_paths']:>7}"
-            f"{row['poll_us_mean']:>9.1f}{row['cpu_percent_from_poll_time']:>18.2f}%"
-            f"{row['cpu_percent']:>16.2f}%"
+            f"{row['poll_us_mean']:>9.1f}{row['cpu_percent_from_poll_time']:>17.2f}%"
+            f"{row['cpu_percent']:>15.2f}%"
         )
 
 

@@ -36,7 +36,9 @@ T = TypeVar("T")
 PROGRAM = "program"
 TEXTURE = "texture"
 CUBEMAP = "cubemap"
-DEFAULT_INTERVAL = 1.0 / 30.0  # a sweep every other frame at 60 fps: half the idle cost
+# Idle sweeps 25 times a second: a change is seen before its 50 ms quiet period is over,
+# and then swept every frame, so sweeping more often would not make a reload sooner.
+DEFAULT_INTERVAL = 0.04
 
 
 def resource_key(kind: str, name: str) -> str:
