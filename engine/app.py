@@ -198,6 +198,23 @@ class App:
             raise TarnError("the app's window is not open")
         return self._overlay
 
+    def replace_pipeline(self, pipeline: Pipeline) -> None:
+        """Swap in another pipeline between frames (a reloaded scene's new pass order).
+
+        The new one is set up on the app's context first; passes both share keep their
+        on/off state and GPU timing stays as it was; the old one is then released.
+        """
+        if self._handles.renderer is None:
+            raise TarnError("the app's window is not open")
+        old = self._handles.renderer.pipeline
+        pipeline.setup(self.ctx, self.resources)
+        pipeline.measure_gpu = old.measure_gpu
+        enabled = {p.name: p.enabled for p in old.passes}
+        for render_pass in pipeline.passes:
+            render_pass.enabled = enabled.get(render_pass.name, render_pass.enabled)
+        self._handles.renderer.pipeline = pipeline
+        old.release()
+
     def add_between_frames(self, callback: BetweenFrames) -> None:
         """Run ``callback(app)`` every frame after input and before the systems.
 

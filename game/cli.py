@@ -64,10 +64,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_camera_options(window)
     add_shaders_option(window)
+    add_scene_option(window)
+    window.set_defaults(camera_pos=None, yaw=None, pitch=None, fov=None)  # the scene's camera
     window.add_argument(
         "--no-hot-reload",
         action="store_true",
-        help="do not watch shaders and textures for changes (on by default while playing)",
+        help="do not watch shaders, textures and the scene file for changes (on by default)",
     )
 
     render = sub.add_parser("render", help="render one frame headless and write a PNG")
@@ -145,21 +147,14 @@ def parse_frames(text: str) -> int:
     return frames
 
 
-def check_camera(args: argparse.Namespace) -> None:
-    if not -90.0 <= args.pitch <= 90.0:
-        raise TarnError(f"--pitch must be within -90..90 degrees, got {args.pitch}")
-    if not 1.0 <= args.fov <= 179.0:
-        raise TarnError(f"--fov must be within 1..179 degrees, got {args.fov}")
-
-
 def run_play(args: argparse.Namespace) -> int:
-    check_camera(args)
     options = play.PlayOptions(
         size=args.size,
         fullscreen=args.fullscreen,
         vsync=not args.no_vsync,
         frames=args.frames,
-        camera=demo.CameraStart(args.camera_pos, args.yaw, args.pitch, args.fov),
+        camera_changes=camera_changes(args),
+        scene=args.scene,
         hot_reload=not args.no_hot_reload,
         shader_roots=shader_roots(args),
     )

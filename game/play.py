@@ -5,14 +5,16 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from engine.app import App, AppOptions
 from engine.reload_step import HotReloadStep
-from engine.resources.finder import AssetFinder
+from engine.scene import Scene, SceneLoader
+from engine.scene.reload import SceneReloadStep
 from engine.window import DisplayUnavailable, display_problem
 from engine.world import World
 from game import demo, paths
-from game.still import StillOptions, render_still
+from game.still import DEFAULT_SCENE, StillOptions, apply_camera, render_still
 
 log = logging.getLogger(__name__)
 
@@ -25,10 +27,12 @@ class PlayOptions:
     fullscreen: bool = False
     vsync: bool = True
     frames: int | None = None
-    camera: demo.CameraStart = field(default_factory=demo.CameraStart)
+    camera: demo.CameraStart | None = None  # None: the scene's own camera
     still_path: Path = FALLBACK_STILL
     hot_reload: bool = True  # watch shaders and textures; reload them while playing
     shader_roots: tuple[Path, ...] = (paths.SHADERS,)
+    scene: Path | None = None  # None: game/levels/demo.toml; reloaded on save with hot_reload
+    camera_changes: dict[str, Any] = field(default_factory=dict)  # camera fields to override
 
 
 def say(message: str) -> None:
@@ -36,10 +40,11 @@ def say(message: str) -> None:
     print(f"tarn: {message}", flush=True)
 
 
-def build_world(options: PlayOptions) -> World:
-    """The level to play: one call, so a scene file can take the demo's place."""
+def build_world(options: PlayOptions, scene: Scene) -> World:
+    """The level to play: the scene's entities, with the camera the options ask for."""
     world = World()
-    demo.build_demo(world, options.camera)
+    scene.instantiate(world)
+    apply_camera(world, options.camera, options.camera_changes)
     return world
 
 
@@ -48,22 +53,26 @@ def run_play(options: PlayOptions) -> int:
     problem = display_problem()
     if problem:
         return render_fallback(options, problem)
-    world = build_world(options)
+    loader = SceneLoader([paths.ASSETS], options.shader_roots)
+    scene = loader.load(options.scene or DEFAULT_SCENE)
+    world = build_world(options, scene)
     app = App(
         world,
-        AssetFinder([paths.ASSETS]),
+        scene.finder(),
         list(options.shader_roots),
         AppOptions(
             size=options.size,
             fullscreen=options.fullscreen,
             vsync=options.vsync,
             max_frames=options.frames,
+            passes=scene.passes,
         ),
         notify=say,
     )
     reload_step = HotReloadStep() if options.hot_reload else None
     if reload_step is not None:
         app.add_between_frames(reload_step)
+        app.add_between_frames(SceneReloadStep(scene, loader))
     try:
         return app.run()
     except DisplayUnavailable as exc:
@@ -77,7 +86,13 @@ def run_play(options: PlayOptions) -> int:
 def render_fallback(options: PlayOptions, reason: str) -> int:
     say(f"no display ({reason}): rendering a still of the demo level instead of a window")
     image = render_still(
-        StillOptions(size=options.size, camera=options.camera, shader_roots=options.shader_roots)
+        StillOptions(
+            size=options.size,
+            camera=options.camera,
+            camera_changes=options.camera_changes,
+            scene=options.scene,
+            shader_roots=options.shader_roots,
+        )
     )
     image.save(options.still_path)
     say(f"wrote {options.still_path.resolve()} ({image.width}x{image.height})")

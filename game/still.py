@@ -100,22 +100,28 @@ def setup_scene(world: World, scene: Scene, finder: AssetFinder, options: StillO
     scene.instantiate(world)
     if options.skybox_dir is not None:
         swap_sky(world, finder.mount("skybox", options.skybox_dir))
-    changes = dict(options.camera_changes)
-    if options.camera is not None:
-        start = options.camera
-        changes = {
-            "position": start.position,
-            "yaw": start.yaw,
-            "pitch": start.pitch,
-            "fov": start.fov,
-            **changes,
-        }
-    if changes:
-        camera = next((c for _, c in world.query_one(Camera) if c.active), None)
-        if camera is None:  # a scene with no camera: the options give the whole view
-            camera = Camera()
-            world.create_entity(camera)
-        change_camera(camera, changes)
+    apply_camera(world, options.camera, options.camera_changes)
+
+
+def apply_camera(
+    world: World, camera: demo.CameraStart | None, changes: dict[str, Any] | None = None
+) -> None:
+    """Put the scene's active camera where ``camera`` says, then apply ``changes``.
+
+    ``changes`` holds any of position, yaw, pitch and fov (what the command line gave);
+    a scene with no camera gets one.
+    """
+    wanted = dict(changes or {})
+    if camera is not None:
+        start = {"position": camera.position, "yaw": camera.yaw, "pitch": camera.pitch}
+        wanted = {**start, "fov": camera.fov, **wanted}
+    if not wanted:
+        return
+    active = next((c for _, c in world.query_one(Camera) if c.active), None)
+    if active is None:  # a scene with no camera: the options give the whole view
+        active = Camera()
+        world.create_entity(active)
+    change_camera(active, wanted)
 
 
 def swap_sky(world: World, sky: str) -> None:

@@ -48,9 +48,22 @@ def _active_camera_entity(world: World) -> int | None:
     return None
 
 
-def apply_scene(world: World, scene: Scene) -> SceneChanges:
+def _from_a_scene(world: World, entity: int) -> bool:
+    """True for an entity a scene could have made: only described components and a Name.
+
+    The app's own named entities (overlay state, error banners) carry components no scene
+    describes, so a reload never removes them.
+    """
+    return all(
+        type(c) in BY_TYPE or type(c) in (Name, Prefab) for c in world.components_for_entity(entity)
+    )
+
+
+def apply_scene(world: World, scene: Scene, previous: Scene | None = None) -> SceneChanges:
     """Add, remove and update ``world``'s named entities so they match ``scene``.
 
+    An entity whose name the new scene lacks is removed if ``previous`` (the scene the
+    world was made from) had it, or, with no ``previous``, if a scene could have made it.
     The active camera's position, yaw and pitch stay as they are; everything else about
     it (field of view, clip planes) follows the file.
     """
@@ -60,9 +73,12 @@ def apply_scene(world: World, scene: Scene) -> SceneChanges:
         existing.setdefault(name.value, entity)
     camera_entity = _active_camera_entity(world)
     wanted = {d.name for d in scene.entities}
+    owned = set(previous.names()) if previous is not None else None
 
     for name, entity in existing.items():
-        if name not in wanted:
+        if name in wanted:
+            continue
+        if (name in owned) if owned is not None else _from_a_scene(world, entity):
             world.delete_entity(entity)
             changes.removed.append(name)
     for definition in scene.entities:

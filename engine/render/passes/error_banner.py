@@ -20,7 +20,7 @@ HEADLINE = "reload failed - still drawing the last good version; fix the file an
 
 
 class ErrorBannerPass(RenderPass):
-    """Draw the first :class:`ReloadErrors` along the bottom of the screen, if it has any.
+    """Draw every :class:`ReloadErrors`' messages along the bottom of the screen, if any.
 
     Drawn after every other pass, overlays included, so nothing covers it. With no such
     component (a still, or hot reload off) it draws nothing.
@@ -35,12 +35,13 @@ class ErrorBannerPass(RenderPass):
     def __init__(self) -> None:
         super().__init__()
         self.text: TextRenderer | None = None
-        self._key: tuple[int, int, int] | None = None
+        self._key: tuple[object, ...] | None = None
         self._lines: list[str] = []
 
     def render(self, frame: Frame) -> None:
-        errors = next((e for _, e in frame.world.query_one(ReloadErrors)), None)
-        if errors is None or not errors.messages:
+        # Every source of reload errors (shaders and textures, the scene file) has its own.
+        shown = [e for _, e in frame.world.query_one(ReloadErrors) if e.messages]
+        if not shown:
             return
         ratio = next((s.pixel_ratio for _, s in frame.world.query_one(OverlayState)), 1.0)
         size = overlay_font_px(frame.viewport[1], ratio)
@@ -49,10 +50,11 @@ class ErrorBannerPass(RenderPass):
             assert self.ctx is not None and self.resources is not None, "setup() not called"
             self.text = TextRenderer(self.ctx, self.resources, size)
         margin = round(MARGIN * ratio)
-        key = (errors.revision, frame.viewport[0], size)
+        key = (tuple((id(e), e.revision) for e in shown), frame.viewport[0], size)
         if key != self._key:
             columns = (frame.viewport[0] - 2 * (margin + PADDING)) // self.text.atlas.cell[0]
-            self._lines = banner_lines(errors.messages, max(20, columns))
+            messages = [m for e in shown for m in e.messages]
+            self._lines = banner_lines(messages, max(20, columns))
             self._key = key
         _, height = self.text.measure(self._lines, PADDING)
         y = max(0, frame.viewport[1] - height - margin)

@@ -1,0 +1,160 @@
+"""Scene hot reload: when the scene file is saved, update the running world in place.
+
+:class:`SceneReloader` is the logic, testable without a window: it watches the file with
+the engine's polling watcher, loads and checks a changed file, and only if that works
+applies it with :func:`~engine.scene.live.apply_scene`. A broken save (a TOML typo, an
+unknown field, a missing texture) keeps the old scene running and is reported once, until
+the file loads again. :class:`SceneReloadStep` runs it between the app's frames, shows
+errors in the window's red banner and swaps the pipeline when the pass order changed.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+from engine.components import Name, ReloadErrors
+from engine.errors import SceneError, TarnError
+from engine.resources.watcher import DEFAULT_DEBOUNCE, DEFAULT_MAX_WAIT, PollingWatcher
+from engine.scene.document import Scene
+from engine.scene.live import SceneChanges, apply_scene
+from engine.scene.loader import SceneLoader
+from engine.world import World
+
+if TYPE_CHECKING:
+    from engine.app import App
+
+log = logging.getLogger(__name__)
+
+Check = Callable[[Scene], None]
+
+
+@dataclass
+class SceneReload:
+    """What one reload did: the changes applied, or the error that kept the old scene."""
+
+    changes: SceneChanges = field(default_factory=SceneChanges)
+    error: str | None = None
+    passes_changed: bool = False
+    seconds: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        return self.error is None
+
+
+class SceneReloader:
+    """Keep ``world`` in step with the scene file ``scene`` was loaded from.
+
+    ``check`` runs on a newly loaded scene before anything changes (the app preloads its
+    resources and builds its pipeline there); raising a TarnError rejects the new scene
+    the same way a file that does not load is rejected.
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        loader: SceneLoader,
+        world: World,
+        debounce: float = DEFAULT_DEBOUNCE,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        if scene.path is None:
+            raise SceneError(f"scene {scene.name!r} was not loaded from a file; nothing to watch")
+        self.scene = scene
+        self.loader = loader
+        self.world = world
+        self.error: str | None = None
+        self.watcher = PollingWatcher(debounce, max(debounce, DEFAULT_MAX_WAIT), clock)
+        self.watcher.watch([scene.path])
+
+    def poll(self, now: float | None = None, check: Check | None = None) -> SceneReload | None:
+        """Reload if the file changed and settled; None when there was nothing to do."""
+        if not self.watcher.poll(now):
+            return None
+        return self.reload(check)
+
+    def reload(self, check: Check | None = None) -> SceneReload:
+        """Load the file now; apply it, or keep the running scene and remember why not."""
+        start = time.perf_counter()
+        assert self.scene.path is not None
+        try:
+            new = self.loader.load(self.scene.path)
+            if check is not None:
+                check(new)
+        except TarnError as exc:
+            message = str(exc)
+            if message != self.error:  # once per distinct mistake, not every save
+                log.error("%s (kept the running scene)", message)
+            self.error = message
+            return SceneReload(error=message, seconds=time.perf_counter() - start)
+        passes_changed = new.passes != self.scene.passes
+        changes = apply_scene(self.world, new, previous=self.scene)
+        self.scene = new
+        if self.error is not None:
+            log.info("scene %s loads again", new.path)
+        self.error = None
+        return SceneReload(changes, None, passes_changed, time.perf_counter() - start)
+
+
+class SceneReloadStep:
+    """The app's between-frames step for scene hot reload.
+
+    Add it with ``app.add_between_frames(SceneReloadStep(scene, loader))`` after the app
+    was made for ``scene``'s world. A new scene's resources are loaded and its pipeline
+    built before anything changes, so a missing or broken asset keeps the old scene too.
+    """
+
+    def __init__(
+        self, scene: Scene, loader: SceneLoader, debounce: float = DEFAULT_DEBOUNCE
+    ) -> None:
+        self.scene = scene
+        self.loader = loader
+        self.debounce = debounce
+        self.reloader: SceneReloader | None = None
+        self._entity: int | None = None
+        self._pipeline = None
+
+    def __call__(self, app: App) -> None:
+        if self.reloader is None:
+            self.reloader = SceneReloader(self.scene, self.loader, app.world, self.debounce)
+            self._entity = app.world.create_entity(Name("scene-reload-errors"), ReloadErrors())
+            app.notify(f"scene hot reload on: watching {self.scene.path}")
+        result = self.reloader.poll(check=lambda new: self._prepare(app, new))
+        if result is None:
+            return
+        if result.ok:
+            if result.passes_changed and self._pipeline is not None:
+                app.replace_pipeline(self._pipeline)
+            self._pipeline = None
+            summary = result.changes.summary()
+            app.notify(
+                f"reloaded scene {self.reloader.scene.path.name}: {summary} "
+                f"in {result.seconds * 1e3:.1f} ms"
+            )
+        else:
+            app.notify("scene reload failed; the running scene stays")
+        self._publish(app, result.error)
+
+    def _prepare(self, app: App, new: Scene) -> None:
+        """Everything that can fail, before the world changes: resources, pipeline."""
+        from engine.app import build_pipeline  # the app's order: scene passes, then overlays
+        from engine.scene.runtime import preload
+
+        preload(new, app.resources)
+        assert self.reloader is not None
+        self._pipeline = None
+        if new.passes != self.reloader.scene.passes:
+            self._pipeline = build_pipeline(new.passes)
+
+    def _publish(self, app: App, error: str | None) -> None:
+        if self._entity is None:
+            return
+        component = app.world.component(self._entity, ReloadErrors)
+        messages = [] if error is None else error.splitlines()
+        if component.messages != messages:
+            component.messages = messages
+            component.revision += 1
