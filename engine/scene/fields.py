@@ -319,7 +319,7 @@ class AssetMap(FieldType):
 
     @property
     def expected(self) -> str:  # type: ignore[override]
-        return f"a table from sampler names (u_...) to {ASSET_WORDS[self.kind]} paths"
+        return f"a table of sampler (u_...) = path to {ASSET_WORDS[self.kind]}"
 
     def parse(self, value: Any) -> dict[str, str]:
         if not isinstance(value, dict):

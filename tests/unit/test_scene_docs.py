@@ -1,0 +1,39 @@
+"""docs/authoring.md stays true: its examples load, and it names every component field."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from engine.scene import loads_scene
+from engine.scene.schema import COMPONENT_SPECS
+from tests.conftest import ASSETS, REPO, SHADERS
+
+DOC = (REPO / "docs" / "authoring.md").read_text()
+BLOCKS = re.findall(r"```toml\n(.*?)```", DOC, re.S)
+
+
+def load(text: str, tmp_path: Path):
+    path = tmp_path / "levels" / "pond.toml"
+    path.parent.mkdir(exist_ok=True)
+    return loads_scene(text, path=path, asset_roots=[ASSETS], shader_roots=[SHADERS])
+
+
+def test_the_first_scene_loads_as_written(tmp_path: Path):
+    scene = load(BLOCKS[0], tmp_path)
+    assert scene.names() == ["camera", "sky", "sun", "ground"]
+    assert scene.entity("camera").components["camera"]["fov"] == 45.0  # the default it cites
+
+
+def test_the_added_entities_and_the_prefab_load_into_it(tmp_path: Path):
+    first = BLOCKS[0].replace('"terrain", "water"]', '"terrain", "reflective", "water"]')
+    scene = load("\n".join([first, *BLOCKS[1:4]]), tmp_path)
+    assert {"high-pool", "mirror", "column-1", "column-6"} <= set(scene.names())
+    assert scene.entity("column-1").components["transform"]["scale"] == [14.0, 70.0, 14.0]
+
+
+def test_the_reference_names_every_component_and_field():
+    for spec in COMPONENT_SPECS:
+        assert f"`{spec.key}`" in DOC, spec.key
+        for field in spec.fields:
+            assert f"`{field.key}`" in DOC, f"{spec.key}.{field.key}"
