@@ -6,7 +6,11 @@ moment, ``--edits``
 times, and the loop notes when the first frame drawn with the new program has finished
 (``ctx.finish()``), checking its pixels. Two kinds of edit: the sky fragment shader (one
 program) and ``include/lighting.glsl`` (two programs include it). The figures include the
-debounce (``--debounce``), the sweep interval, the compile and the frame itself.
+debounce (``--debounce``), the wait for a frame boundary, the compile and the frame itself
+(on a CPU renderer, the first frame with a new program also pays its JIT compile: "swap
+fr."). "half-seen" counts saves the loop saw half-written for longer than the debounce
+(the editor was held off the CPU between truncating and writing); each is one compile
+error that the rest of the save fixes.
 
 Idle cost: with nothing changing, the loop calls ``poll()`` at the frame rate; one-second
 windows of that alternate with windows that only sleep, and the difference of the medians
@@ -23,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import multiprocessing
 import random
 import shutil
@@ -147,6 +152,7 @@ def measure_latency(
             plan.append(Edit(original + f"\n// edit {i}{' ' * (i % 2)}\n", None))
     frame_times: list[float] = []
     swap_frames: list[float] = []
+    failed = 0
     spawn = multiprocessing.get_context("spawn")
     parent, child = spawn.Pipe()
     editor = spawn.Process(target=_writer, args=(child, str(path)), daemon=True)
@@ -161,7 +167,7 @@ def measure_latency(
                 if time.perf_counter() > deadline:
                     raise SystemExit(f"{which}: an edit did not reach the screen in 10 s")
                 start = time.perf_counter()
-                scene.reloader.poll()
+                failed += sum(1 for r in scene.reloader.poll() if not r.ok)
                 swapped = all(
                     scene.resources.program_generation(n) > generations[n] for n in programs
                 )
@@ -194,6 +200,9 @@ def measure_latency(
         # The frame that swapped: the compile, and the driver's first draw with the program.
         "swap_frame_ms_median": statistics.median(swap_frames) * 1e3,
         "errors_left": len(scene.reloader.errors),
+        # Saves seen half-written for longer than the debounce (the editor process held off
+        # the CPU between truncating and writing): a compile error the next write fixes.
+        "transient_failures": failed,
     }
 
 
@@ -270,6 +279,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=4)
     parser.add_argument("--json", type=Path, default=None, metavar="PATH")
     args = parser.parse_args(argv)
+    # A save seen half-written is counted in the table; its one log line would only get
+    # in the table's way.
+    logging.getLogger("engine.resources.hot_reload").setLevel(logging.CRITICAL)
     size = tuple(int(v) for v in args.size.lower().split("x"))
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -319,13 +331,14 @@ def print_table(results: dict) -> None:
     )
     print(
         f"{'edit: write -> new frame done':<32}{'median':>9}{'p90':>9}{'max':>9}"
-        f"{'frame':>9}{'swap fr.':>10}"
+        f"{'frame':>9}{'swap fr.':>10}{'half-seen':>11}"
     )
     for name, row in results["latency"].items():
         label = f"{name} x{row['edits']}"
         print(
             f"{label:<32}{row['median_ms']:>7.1f}ms{row['p90_ms']:>7.1f}ms{row['max_ms']:>7.1f}ms"
             f"{row['frame_ms_median']:>7.1f}ms{row['swap_frame_ms_median']:>8.1f}ms"
+            f"{row['transient_failures']:>11}"
         )
     print(
         f"{'idle, poll() at the frame rate':<32}{'sweeps/s':>9}{'paths':>7}{'us/poll':>9}"

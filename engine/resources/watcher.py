@@ -19,10 +19,13 @@ all", become one report), or once ``max_wait`` has passed since the first of the
 file that never stops changing still gets through.
 
 The quiet period counts from the file's own modification time when ``trust_mtime`` is on
-(the default): a change first seen between two slow frames, already older than the
-debounce, is reported at once instead of one frame later. Tests that drive the watcher on
-a simulated clock turn it off. Paths watched as *slow* (textures, stages that do not exist)
-are statted on every ``slow_every``-th sweep only, halving the idle cost.
+(the default) and that time moved: a save first seen after a slow frame, already older
+than the debounce, is reported at once instead of one frame later. (A change whose times
+did not move, such as a file seen mid-truncation, or a deletion, waits out the debounce
+from when it was seen: see :func:`written_at`.) Tests that
+drive the watcher on a simulated clock turn it off. Paths watched as *slow* (textures,
+stages that do not exist) are statted on every ``slow_every``-th sweep only, halving the
+idle cost.
 """
 
 from __future__ import annotations
@@ -56,9 +59,17 @@ class _Pending:
     last_seen: float
 
 
-def _modified_at(sig: Signature) -> float | None:
-    """Wall-clock seconds of the last write or rename; None for a missing file."""
-    return None if sig is None else max(sig[2], sig[3]) / 1e9
+def written_at(sig: Signature, before: Signature) -> float | None:
+    """When ``sig``'s content was written (wall-clock seconds), if its times can say; else None.
+
+    Only a signature whose mtime moved since ``before`` dates a write. A ``stat`` that lands
+    inside another process's ``open(path, "w")`` can see the file already empty but its
+    times not yet updated (seen on Linux 6.18, ext4): the old, long-past times of the last
+    save, which must not make a half-done save look quiet for long.
+    """
+    if sig is None or before is None or sig[2] == before[2]:
+        return None
+    return max(sig[2], sig[3]) / 1e9
 
 
 class PollingWatcher:
@@ -162,10 +173,10 @@ class PollingWatcher:
     def _quiet(self, now: float) -> bool:
         """Has every pending path gone ``debounce`` seconds without a change?"""
         wall = time.time()
-        for pending in self._pending.values():
+        for path, pending in self._pending.items():
             if now - pending.last_seen >= self.debounce:
                 continue
-            modified = _modified_at(pending.latest) if self.trust_mtime else None
+            modified = written_at(pending.latest, self._known[path]) if self.trust_mtime else None
             if modified is not None and wall - modified >= self.debounce:
                 continue
             return False

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from engine.resources.watcher import PollingWatcher, signature
+from engine.resources.watcher import PollingWatcher, signature, written_at
 
 DEBOUNCE = 0.05
 
@@ -146,6 +146,32 @@ def test_a_change_already_older_than_the_debounce_is_reported_at_first_sight(
     shader.write_text("void main() { /* then left alone */ }\n")
     time.sleep(0.25)  # e.g. a slow frame between the save and the next sweep
     assert other.poll(0.0) == [shader]
+
+
+def test_a_truncation_that_keeps_the_old_mtime_still_waits_out_the_debounce(
+    shader: Path,
+) -> None:
+    # Seen on Linux 6.18 / ext4: open(path, "w") empties the file and leaves its times as
+    # they were at the last save, long ago; that must not count as "quiet for long".
+    time.sleep(0.25)
+    watcher = PollingWatcher(debounce=0.2)
+    watcher.watch([shader])
+    before = os.stat(shader)
+    shader.write_text("")
+    os.utime(shader, ns=(before.st_atime_ns, before.st_mtime_ns))
+    assert watcher.poll(0.0) == []
+    assert watcher.poll(0.1) == []
+    assert watcher.poll(0.2) == [shader]
+
+
+def test_only_times_that_moved_date_a_write() -> None:
+    last_save = (7, 108, 1_000_000_000_000, 1_000_000_000_000)
+    mid_truncation = (7, 0, 1_000_000_000_000, 1_000_000_000_000)  # emptied, times not yet
+    written = (7, 107, 1_000_050_000_000, 1_000_050_000_000)
+    assert written_at(mid_truncation, last_save) is None
+    assert written_at(written, last_save) == 1000.05
+    assert written_at(None, last_save) is None
+    assert written_at(written, None) is None  # created: no earlier time to compare with
 
 
 def test_slow_paths_are_statted_every_few_sweeps_then_followed_closely(tmp_path: Path) -> None:
