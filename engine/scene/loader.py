@@ -153,7 +153,7 @@ class _Load:
                     "",
                     key,
                     "a top-level table (" + ", ".join(TOP_KEYS) + ")",
-                    key,
+                    repr(key),
                     suggest(key, TOP_KEYS),
                     line=self._key_line(0, None, key),
                 )
