@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 from engine.components import Name, ReloadErrors
 from engine.errors import SceneError, TarnError
+from engine.render.pipeline import Pipeline
 from engine.resources.watcher import DEFAULT_DEBOUNCE, DEFAULT_MAX_WAIT, PollingWatcher
 from engine.scene.document import Scene
 from engine.scene.live import SceneChanges, apply_scene
@@ -116,7 +117,7 @@ class SceneReloadStep:
         self.debounce = debounce
         self.reloader: SceneReloader | None = None
         self._entity: int | None = None
-        self._pipeline = None
+        self._pipeline: Pipeline | None = None
 
     def __call__(self, app: App) -> None:
         if self.reloader is None:
@@ -126,10 +127,15 @@ class SceneReloadStep:
         result = self.reloader.poll(check=lambda new: self._prepare(app, new))
         if result is None:
             return
+        error = result.error
         if result.ok:
-            if result.passes_changed and self._pipeline is not None:
-                app.replace_pipeline(self._pipeline)
-            self._pipeline = None
+            pipeline, self._pipeline = self._pipeline, None
+            if result.passes_changed and pipeline is not None:
+                try:
+                    app.replace_pipeline(pipeline)
+                except TarnError as exc:  # a plugin pass whose own setup fails
+                    error = f"{self.scene.path}: scene.passes: {exc} (kept the old passes)"
+                    log.error("%s", error)
             summary = result.changes.summary()
             app.notify(
                 f"reloaded scene {self.reloader.scene.path.name}: {summary} "
@@ -137,7 +143,7 @@ class SceneReloadStep:
             )
         else:
             app.notify("scene reload failed; the running scene stays")
-        self._publish(app, result.error)
+        self._publish(app, error)
 
     def _prepare(self, app: App, new: Scene) -> None:
         """Everything that can fail, before the world changes: resources, pipeline."""
@@ -148,7 +154,11 @@ class SceneReloadStep:
         assert self.reloader is not None
         self._pipeline = None
         if new.passes != self.reloader.scene.passes:
-            self._pipeline = build_pipeline(new.passes)
+            pipeline = build_pipeline(new.passes)
+            for render_pass in pipeline.passes:  # a broken shader fails here, not mid-swap
+                for program in render_pass.programs:
+                    app.resources.program(program)
+            self._pipeline = pipeline
 
     def _publish(self, app: App, error: str | None) -> None:
         if self._entity is None:
