@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 
 class TarnError(Exception):
     """Base of every error the engine raises on purpose."""
@@ -12,11 +14,21 @@ class ResourceError(TarnError):
 
 
 class ShaderError(ResourceError):
-    """A shader failed to compile or link; ``locations`` are ``(file, line)`` pairs."""
+    """A shader failed to compile or link; ``locations`` are ``(file, line)`` pairs.
 
-    def __init__(self, message: str, locations: list[tuple[str, int]] | None = None) -> None:
+    ``files`` are the sources read before the failure (an include cycle's whole chain, say):
+    what a hot reloader watches for the fix.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        locations: list[tuple[str, int]] | None = None,
+        files: list[Path] | None = None,
+    ) -> None:
         super().__init__(message)
         self.locations = locations or []
+        self.files = files or []
 
 
 class PipelineError(TarnError):

@@ -45,7 +45,11 @@ def preprocess(path: Path, include_roots: Sequence[Path]) -> ShaderSource:
     """
     out = ShaderSource(text="")
     lines: list[str] = []
-    _expand(Path(path), [Path(r) for r in include_roots], lines, out, stack=[], seen=set())
+    try:
+        _expand(Path(path), [Path(r) for r in include_roots], lines, out, stack=[], seen=set())
+    except ShaderError as exc:
+        exc.files = [*out.files]  # read so far: where the fix will be made
+        raise
     out.text = "\n".join(lines) + "\n"
     return out
 

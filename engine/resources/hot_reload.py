@@ -264,6 +264,7 @@ class HotReloader:
             try:
                 files.update(glsl.preprocess(path, roots).files)
             except ShaderError as include_error:  # a missing include or a cycle
+                files.update(include_error.files)
                 files.update(Path(f) for f, _ in include_error.locations if f)
         return frozenset(files)
 

@@ -334,6 +334,27 @@ def test_an_include_added_later_is_watched_and_a_missing_one_is_retried(scene: S
     scene.until(lambda px: is_colour(sky(px), (0, 0, 255)))  # and it is watched from now on
 
 
+def test_an_include_cycle_is_a_clear_error_and_fixing_it_clears_it(sky_scene: Scene) -> None:
+    good = sky_scene.frame()
+    include = sky_scene.shaders / "include"
+    (include / "a.glsl").write_text('#include "b.glsl"\nvec3 a() { return vec3(0.0, 1.0, 0.0); }\n')
+    (include / "b.glsl").write_text('#include "a.glsl"\n')
+    frag = sky_scene.shaders / "skybox.frag"
+    frag.write_text(
+        '#version 330 core\n#include "include/a.glsl"\nout vec4 f_colour;\n'
+        "void main() { f_colour = vec4(a(), 1.0); }\n"
+    )
+    for pixels in sky_scene.frames(5):
+        assert np.array_equal(pixels, good)
+    message = sky_scene.reloader.errors["program:skybox"].message
+    assert message.startswith(f"{include / 'b.glsl'}:1: include cycle: ")
+    assert "a.glsl -> " in message and message.endswith("a.glsl")
+
+    (include / "b.glsl").write_text("// no longer includes a.glsl\n")
+    sky_scene.until(lambda px: is_colour(sky(px), GREEN))
+    assert sky_scene.reloader.errors == {}
+
+
 # ---- editors' save patterns -------------------------------------------------------------
 
 
