@@ -105,7 +105,7 @@ def _find_include(name: str, including: Path, roots: list[Path], line: int) -> P
     for candidate in candidates:
         if candidate.is_file():
             return candidate
-    searched = ", ".join(str(c.parent) for c in candidates)
+    searched = ", ".join(dict.fromkeys(str(c.parent) for c in candidates))  # each folder once
     raise ShaderError(
         f'{including}:{line}: #include "{name}" not found; searched: {searched}',
         [(str(including), line)],
