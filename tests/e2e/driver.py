@@ -181,8 +181,13 @@ class Game:
                 self.process.wait(timeout=10)
 
 
+# The view the pixel tests reason about: level with the horizon, looking down -Z across
+# the map. Pinned here, so a level that starts its camera elsewhere changes nothing.
+START = ("--camera-pos", "2056,500,4112", "--yaw", "0", "--pitch", "0", "--fov", "45")
+
+
 def play_args(*extra: str) -> list[str]:
-    return ["play", "--size", f"{SIZE[0]}x{SIZE[1]}", "--no-vsync", *extra]
+    return ["play", "--size", f"{SIZE[0]}x{SIZE[1]}", "--no-vsync", *START, *extra]
 
 
 def mean_abs_diff(a: np.ndarray, b: np.ndarray) -> float:

@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from engine import math3d
 from game.demo import CameraStart
 from game.still import StillOptions, render_still
 from tests.e2e.driver import REPO, SIZE, Camera, load_rgb, mean_abs_diff, play_args
@@ -71,7 +72,8 @@ def test_holding_w_moves_forward_and_the_view_grows(launch):
     after_cam, after = game.camera(), game.grab()
 
     step = after_cam.position - before_cam.position
-    forward = np.array([0.0, 0.0, -1.0])  # the start view: yaw 0, pitch 0
+    forward = math3d.forward_vector(before_cam.yaw, before_cam.pitch)
+    assert (before_cam.yaw, before_cam.pitch) == (0.0, 0.0), "the view play_args pins"
     assert np.linalg.norm(step) > 100.0, f"moved only {step}"
     assert float(np.dot(step / np.linalg.norm(step), forward)) > 0.999
     assert (after_cam.yaw, after_cam.pitch) == (before_cam.yaw, before_cam.pitch)
