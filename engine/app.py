@@ -46,7 +46,7 @@ log = logging.getLogger(__name__)
 Notify = Callable[[str], None]
 BetweenFrames = Callable[["App"], None]
 
-HELP_LINES = [
+HELP_LINES = (
     "Tarn - controls",
     "click / any key  capture the mouse",
     "mouse            look around",
@@ -62,7 +62,7 @@ HELP_LINES = [
     "F12              screenshot",
     "Esc              release the mouse",
     "Esc again, Q     quit",
-]
+)
 STATS_REFRESH_S = 0.25  # overlay numbers change four times a second, so they can be read
 FPS_WINDOW_S = 1.0
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import ClassVar
 
 from engine.components import Camera, FlyCamera, FrameStats, OverlayState
+from engine.errors import PipelineError
 from engine.render.frame import Frame
 from engine.render.pass_base import RenderPass
 from engine.render.text import TextRenderer, overlay_font_px
@@ -46,7 +47,8 @@ class StatsOverlayPass(RenderPass):
         size = overlay_font_px(frame.viewport[1], state.pixel_ratio)
         if self.text is None or self.text.size_px != size:
             self.release()
-            assert self.ctx is not None and self.resources is not None, "setup() not called"
+            if self.ctx is None or self.resources is None:
+                raise PipelineError(f"render pass {self.name!r} drew before its setup()")
             self.text = TextRenderer(self.ctx, self.resources, size)
         margin = round(MARGIN * state.pixel_ratio)
         width, _ = self.text.measure(self._lines)
