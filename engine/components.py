@@ -41,14 +41,42 @@ class Transform:
         self.position = _vec3(self.position)
         self.rotation = _vec3(self.rotation)
         self.scale = _vec3(self.scale)
+        # Not dataclass fields: a cache of the matrices for the values they were built from.
+        self._built_from: bytes | None = None
+        self._matrix = np.identity(4, dtype=np.float32)
+        self._normal_matrix = np.identity(3, dtype=np.float32)
 
-    def matrix(self) -> np.ndarray:
-        """Model matrix: scale, then rotate, then translate."""
-        return (
+    def _refresh(self) -> None:
+        """Rebuild the matrices only when position, rotation or scale changed.
+
+        Most entities never move, and building a matrix through pyrr costs far more than
+        comparing 36 bytes; the passes ask for every entity's matrix every frame.
+        """
+        key = b"".join(
+            np.asarray(v, dtype=np.float32).tobytes()
+            for v in (self.position, self.rotation, self.scale)
+        )
+        if key == self._built_from:
+            return
+        model = (
             math3d.translation(self.position)
             @ math3d.rotation_xyz(self.rotation)
             @ math3d.scale(self.scale)
         ).astype(np.float32)
+        normal = np.linalg.inv(model[:3, :3]).T.astype(np.float32)
+        model.flags.writeable = False
+        normal.flags.writeable = False
+        self._matrix, self._normal_matrix, self._built_from = model, normal, key
+
+    def matrix(self) -> np.ndarray:
+        """Model matrix (read-only): scale, then rotate, then translate."""
+        self._refresh()
+        return self._matrix
+
+    def normal_matrix(self) -> np.ndarray:
+        """Inverse transpose of the model matrix's 3x3 part, for normals (read-only)."""
+        self._refresh()
+        return self._normal_matrix
 
 
 @dataclass

@@ -86,8 +86,16 @@ def right_vector(yaw: float) -> Vector:
 
 
 def texture_matrix(repeat: float, rotation_degrees: float) -> Matrix:
-    """Scale texture coordinates by ``repeat`` after rotating them about +Z."""
-    return (scale((repeat, repeat, repeat)) @ rotation_z(rotation_degrees)).astype(np.float32)
+    """Scale texture coordinates by ``repeat`` after rotating them about +Z.
+
+    Closed form of ``scale(repeat) @ rotation_z(degrees)``: it is rebuilt every frame.
+    """
+    c = repeat * math.cos(math.radians(rotation_degrees))
+    s = repeat * math.sin(math.radians(rotation_degrees))
+    return np.array(
+        [[c, -s, 0.0, 0.0], [s, c, 0.0, 0.0], [0.0, 0.0, repeat, 0.0], [0.0, 0.0, 0.0, 1.0]],
+        dtype=np.float32,
+    )
 
 
 def cube_face_directions(face: int, size: int) -> np.ndarray:

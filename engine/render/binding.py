@@ -7,7 +7,7 @@ from typing import Any
 import moderngl
 import numpy as np
 
-from engine.components import Light, Material, Mesh
+from engine.components import Light, Material, Mesh, Transform
 from engine.math3d import gl_bytes
 from engine.render.frame import Frame
 
@@ -96,13 +96,9 @@ def apply_gl_state(frame: Frame, material: Material) -> None:
     frame.target.depth_mask = material.depth_write
 
 
-def scene_lights(frame: Frame) -> list[Light]:
-    return [light for _, light in frame.world.query_one(Light)]
-
-
 def draw_mesh(
     frame: Frame,
-    model: np.ndarray,
+    transform: Transform,
     mesh: Mesh,
     material: Material,
     lights: list[Light],
@@ -112,8 +108,8 @@ def draw_mesh(
     program = resources.program(material.program)
     apply_frame(program, frame)
     apply_lights(program, lights)
-    set_uniform(program, "u_model", model)
-    set_uniform(program, "u_normal_matrix", np.linalg.inv(model[:3, :3]).T.astype(np.float32))
+    set_uniform(program, "u_model", transform.matrix())
+    set_uniform(program, "u_normal_matrix", transform.normal_matrix())
     apply_material(program, material, frame)
     apply_gl_state(frame, material)
     vao = resources.vertex_array(mesh, material.program)

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import moderngl
 import numpy as np
 
-from engine.components import Camera
+from engine.components import Camera, Light
 from engine.errors import TarnError
 from engine.resources.manager import ResourceManager
 from engine.world import World
@@ -26,6 +26,7 @@ class Frame:
     time: float
     viewport: tuple[int, int]
     target: moderngl.Framebuffer
+    lights: list[Light] = field(default_factory=list)  # gathered once, read by every pass
 
     @property
     def aspect(self) -> float:
@@ -60,4 +61,5 @@ def build_frame(
         time=time,
         viewport=viewport,
         target=target,
+        lights=[light for _, light in world.query_one(Light)],
     )

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from engine.components import Material, Mesh, Reflective, Transform
-from engine.render.binding import draw_mesh, scene_lights, set_uniform
+from engine.render.binding import draw_mesh, set_uniform
 from engine.render.frame import Frame
 from engine.render.pass_base import RenderPass
 
@@ -22,9 +22,8 @@ class ReflectivePass(RenderPass):
     programs = ("reflective",)
 
     def render(self, frame: Frame) -> None:
-        lights = scene_lights(frame)
         for _, (transform, mesh, material, reflective) in frame.world.query(*self.query):
             program = frame.resources.program(material.program)
             set_uniform(program, "u_tint", reflective.tint)
             set_uniform(program, "u_portal", 1 if reflective.mode == "portal" else 0)
-            draw_mesh(frame, transform.matrix(), mesh, material, lights)
+            draw_mesh(frame, transform, mesh, material, frame.lights)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from engine.components import Material, Mesh, Terrain, Transform
-from engine.render.binding import draw_mesh, scene_lights
+from engine.render.binding import draw_mesh
 from engine.render.frame import Frame
 from engine.render.pass_base import RenderPass
 
@@ -17,6 +17,5 @@ class LitTerrainPass(RenderPass):
     programs = ("terrain",)
 
     def render(self, frame: Frame) -> None:
-        lights = scene_lights(frame)
         for _, (transform, mesh, material, _tag) in frame.world.query(*self.query):
-            draw_mesh(frame, transform.matrix(), mesh, material, lights)
+            draw_mesh(frame, transform, mesh, material, frame.lights)

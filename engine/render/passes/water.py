@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from engine.components import Material, Mesh, Transform, Water
-from engine.render.binding import draw_mesh, scene_lights
+from engine.render.binding import draw_mesh
 from engine.render.frame import Frame
 from engine.render.pass_base import RenderPass
 
@@ -19,7 +19,6 @@ class ReflectiveWaterPass(RenderPass):
     programs = ("water",)
 
     def render(self, frame: Frame) -> None:
-        lights = scene_lights(frame)
         items = [
             (float(np.linalg.norm(t.position - frame.camera_position)), t, m, mat)
             for _, (t, m, mat, _w) in frame.world.query(*self.query)
@@ -27,4 +26,4 @@ class ReflectiveWaterPass(RenderPass):
         # Back to front, so nearer translucent surfaces blend over farther ones.
         items.sort(key=lambda item: -item[0])
         for _, transform, mesh, material in items:
-            draw_mesh(frame, transform.matrix(), mesh, material, lights)
+            draw_mesh(frame, transform, mesh, material, frame.lights)
