@@ -8,26 +8,47 @@ import moderngl
 import numpy as np
 
 from engine.components import Light, Material, Mesh, Transform
-from engine.math3d import gl_bytes
+from engine.errors import TarnError
 from engine.render.frame import Frame
 
 MAX_LIGHTS = 8
 
 
+_DTYPES = {"f": np.float32, "i": np.int32, "u": np.uint32, "d": np.float64}
+
+
 def set_uniform(program: moderngl.Program, name: str, value: Any) -> None:
-    """Set ``name`` if the program uses it; drivers drop unused uniforms, so absence is fine."""
+    """Set ``name`` if the program uses it; drivers drop unused uniforms, so absence is fine.
+
+    The bytes last written are kept in ``program.extra``, so a value that did not change
+    since the last frame costs a comparison, not a GL call. A new program (a hot reload)
+    starts with an empty cache and so receives every value again.
+    """
     member = program.get(name, None)
     if member is None:
         return
-    if isinstance(value, np.ndarray):
-        if value.shape in ((4, 4), (3, 3)):
-            member.write(gl_bytes(value))
-        else:
-            member.value = tuple(float(v) for v in value.reshape(-1))
-    elif isinstance(value, (list, tuple)):
-        member.value = tuple(float(v) for v in value)
-    else:
-        member.value = value
+    data = uniform_bytes(member, value)
+    cache = program.extra
+    if cache is None:
+        cache = program.extra = {}
+    if cache.get(name) != data:
+        member.write(data)
+        cache[name] = data
+
+
+def uniform_bytes(member: moderngl.Uniform, value: Any) -> bytes:
+    """Pack ``value`` as the uniform's GL type; matrices column-major; arrays trimmed."""
+    array = np.asarray(value)
+    if array.shape in ((4, 4), (3, 3)):
+        array = array.T  # column vectors in Python, column-major in GLSL
+    flat = np.ascontiguousarray(array, dtype=_DTYPES.get(member.fmt[-1], np.float32)).reshape(-1)
+    count = member.dimension * member.array_length
+    if flat.size < count:
+        raise TarnError(
+            f"uniform {member.name!r} needs {count} values ({member.fmt} x "
+            f"{member.array_length}), got {flat.size}"
+        )
+    return flat[:count].tobytes()
 
 
 def apply_frame(program: moderngl.Program, frame: Frame) -> None:
@@ -43,7 +64,7 @@ def apply_lights(program: moderngl.Program, lights: list[Light]) -> None:
     lights = lights[:MAX_LIGHTS]
     if "u_light_count" not in program:
         return
-    program["u_light_count"].value = len(lights)
+    set_uniform(program, "u_light_count", len(lights))
     if not lights:
         return
     positions = np.zeros((MAX_LIGHTS, 3), np.float32)
@@ -53,14 +74,9 @@ def apply_lights(program: moderngl.Program, lights: list[Light]) -> None:
         positions[i] = light.position
         colours[i] = light.colour
         radii[i] = light.radius
-    for name, array in (
-        ("u_light_pos", positions),
-        ("u_light_colour", colours),
-        ("u_light_radius", radii),
-    ):
-        member = program.get(name, None)
-        if member is not None:
-            member.write(array[: member.array_length].tobytes())
+    set_uniform(program, "u_light_pos", positions)
+    set_uniform(program, "u_light_colour", colours)
+    set_uniform(program, "u_light_radius", radii)
 
 
 def apply_material(
@@ -71,12 +87,12 @@ def apply_material(
     for sampler, name in material.textures.items():
         if sampler in program:
             frame.resources.texture(name).use(unit)
-            program[sampler].value = unit
+            set_uniform(program, sampler, unit)
             unit += 1
     for sampler, name in material.cubemaps.items():
         if sampler in program:
             frame.resources.cubemap(name).use(unit)
-            program[sampler].value = unit
+            set_uniform(program, sampler, unit)
             unit += 1
     for name, value in material.uniforms.items():
         set_uniform(program, name, value)
