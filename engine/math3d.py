@@ -57,9 +57,21 @@ def rotation_xyz(degrees: Vector) -> Matrix:
 
 
 def perspective(fov_y_degrees: float, aspect: float, near: float, far: float) -> Matrix:
-    return pyrr.matrix44.create_perspective_projection(
-        fov_y_degrees, aspect, near, far, dtype=np.float32
-    ).T
+    """OpenGL's perspective projection (depth -1..1), the same matrix as pyrr's.
+
+    Written out because the frame loop builds it every frame.
+    """
+    f = 1.0 / math.tan(math.radians(fov_y_degrees) / 2.0)
+    depth = near - far
+    return np.array(
+        [
+            [f / aspect, 0.0, 0.0, 0.0],
+            [0.0, f, 0.0, 0.0],
+            [0.0, 0.0, (far + near) / depth, 2.0 * far * near / depth],
+            [0.0, 0.0, -1.0, 0.0],
+        ],
+        dtype=np.float32,
+    )
 
 
 def camera_rotation(yaw: float, pitch: float) -> Matrix:
@@ -68,21 +80,35 @@ def camera_rotation(yaw: float, pitch: float) -> Matrix:
 
 
 def view_matrix(position: Vector, yaw: float, pitch: float) -> Matrix:
-    """Camera-from-world matrix; yaw = pitch = 0 looks down -Z with +Y up."""
-    inverse_rotation = camera_rotation(yaw, pitch).T  # a rotation's inverse is its transpose
-    return (inverse_rotation @ translation(-np.asarray(position, dtype=np.float32))).astype(
-        np.float32
+    """Camera-from-world matrix; yaw = pitch = 0 looks down -Z with +Y up.
+
+    The transpose of ``Ry(yaw) @ Rx(pitch)``, then the translation, written out with plain
+    floats: the camera moves every frame, and a tiny numpy matmul can wake BLAS threads,
+    which costs more than the rest of the frame's Python on a busy machine.
+    """
+    cy, sy = math.cos(math.radians(yaw)), math.sin(math.radians(yaw))
+    cp, sp = math.cos(math.radians(pitch)), math.sin(math.radians(pitch))
+    rows = ((cy, 0.0, -sy), (sy * sp, cp, cy * sp), (sy * cp, -sp, cy * cp))
+    x, y, z = (float(v) for v in position)
+    return np.array(
+        [[r[0], r[1], r[2], -(r[0] * x + r[1] * y + r[2] * z)] for r in rows]
+        + [[0.0, 0.0, 0.0, 1.0]],
+        dtype=np.float32,
     )
 
 
 def forward_vector(yaw: float, pitch: float) -> Vector:
-    return (camera_rotation(yaw, pitch)[:3, :3] @ np.array([0.0, 0.0, -1.0], np.float32)).astype(
-        np.float32
-    )
+    """Where the camera looks: ``camera_rotation(yaw, pitch) @ (0, 0, -1)``, in closed form."""
+    cy, sy = math.cos(math.radians(yaw)), math.sin(math.radians(yaw))
+    cp, sp = math.cos(math.radians(pitch)), math.sin(math.radians(pitch))
+    return np.array([-sy * cp, sp, -cy * cp], dtype=np.float32)
 
 
 def right_vector(yaw: float) -> Vector:
-    return (rotation_y(yaw)[:3, :3] @ np.array([1.0, 0.0, 0.0], np.float32)).astype(np.float32)
+    """The camera's right on the ground plane: ``rotation_y(yaw) @ (1, 0, 0)``."""
+    return np.array(
+        [math.cos(math.radians(yaw)), 0.0, -math.sin(math.radians(yaw))], dtype=np.float32
+    )
 
 
 def texture_matrix(repeat: float, rotation_degrees: float) -> Matrix:

@@ -19,11 +19,10 @@ class ReflectiveWaterPass(RenderPass):
     programs = ("water",)
 
     def render(self, frame: Frame) -> None:
-        items = [
-            (float(np.linalg.norm(t.position - frame.camera_position)), t, m, mat)
-            for _, (t, m, mat, _w) in frame.world.query(*self.query)
-        ]
-        # Back to front, so nearer translucent surfaces blend over farther ones.
-        items.sort(key=lambda item: -item[0])
-        for _, transform, mesh, material in items:
+        items = [(t, m, mat) for _, (t, m, mat, _w) in frame.world.query(*self.query)]
+        if len(items) > 1:
+            # Back to front, so nearer translucent surfaces blend over farther ones.
+            eye = frame.camera_position
+            items.sort(key=lambda item: -float(np.sum((item[0].position - eye) ** 2)))
+        for transform, mesh, material in items:
             draw_mesh(frame, transform, mesh, material, frame.lights)
