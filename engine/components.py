@@ -133,7 +133,14 @@ class Camera:
         return math3d.view_matrix(self.position, self.yaw, self.pitch)
 
     def projection(self, aspect: float) -> np.ndarray:
-        return math3d.perspective(self.fov, aspect, self.near, self.far)
+        """Perspective matrix (read-only), rebuilt only when fov, aspect or clip planes change."""
+        key = (self.fov, aspect, self.near, self.far)
+        cached = self.__dict__.get("_projection")
+        if cached is None or cached[0] != key:
+            matrix = math3d.perspective(self.fov, aspect, self.near, self.far)
+            matrix.flags.writeable = False
+            cached = self.__dict__["_projection"] = (key, matrix)
+        return cached[1]
 
 
 @dataclass

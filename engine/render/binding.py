@@ -15,6 +15,7 @@ MAX_LIGHTS = 8
 
 
 _DTYPES = {"f": np.float32, "i": np.int32, "u": np.uint32, "d": np.float64}
+_IMMUTABLE = (tuple, int, float, bool, str)
 
 
 def set_uniform(program: moderngl.Program, name: str, value: Any) -> None:
@@ -27,13 +28,24 @@ def set_uniform(program: moderngl.Program, name: str, value: Any) -> None:
     member = program.get(name, None)
     if member is None:
         return
-    data = uniform_bytes(member, value)
     cache = program.extra
     if cache is None:
         cache = program.extra = {}
-    if cache.get(name) != data:
+    last = cache.get(name)
+    # The very same immutable value as last time (a tuple, a number, or a read-only array
+    # such as a cached model matrix): nothing to pack or compare.
+    if last is not None and last[0] is value and _is_immutable(value):
+        return
+    data = uniform_bytes(member, value)
+    if last is None or last[1] != data:
         member.write(data)
-        cache[name] = data
+    cache[name] = (value, data)
+
+
+def _is_immutable(value: Any) -> bool:
+    if isinstance(value, np.ndarray):
+        return not value.flags.writeable
+    return isinstance(value, _IMMUTABLE)
 
 
 def uniform_bytes(member: moderngl.Uniform, value: Any) -> bytes:
@@ -67,16 +79,34 @@ def apply_lights(program: moderngl.Program, lights: list[Light]) -> None:
     set_uniform(program, "u_light_count", len(lights))
     if not lights:
         return
-    positions = np.zeros((MAX_LIGHTS, 3), np.float32)
-    colours = np.zeros((MAX_LIGHTS, 4), np.float32)
-    radii = np.ones(MAX_LIGHTS, np.float32)
-    for i, light in enumerate(lights):
-        positions[i] = light.position
-        colours[i] = light.colour
-        radii[i] = light.radius
-    set_uniform(program, "u_light_pos", positions)
-    set_uniform(program, "u_light_colour", colours)
-    set_uniform(program, "u_light_radius", radii)
+    for name, values in light_arrays(lights).items():
+        set_uniform(program, name, values)
+
+
+def apply_frame_lights(program: moderngl.Program, frame: Frame) -> None:
+    """:func:`apply_lights` for the frame's lights, packed once per frame for every program."""
+    if "u_light_count" not in program:
+        return
+    packed = frame.__dict__.get("_light_arrays")
+    if packed is None:
+        packed = frame.__dict__["_light_arrays"] = light_arrays(frame.lights[:MAX_LIGHTS])
+    set_uniform(program, "u_light_count", min(len(frame.lights), MAX_LIGHTS))
+    if frame.lights:
+        for name, values in packed.items():
+            set_uniform(program, name, values)
+
+
+def light_arrays(lights: list[Light]) -> dict[str, tuple[float, ...]]:
+    """The ``u_light_*`` arrays as flat tuples, padded to ``MAX_LIGHTS``."""
+    padding = MAX_LIGHTS - len(lights)
+    positions = [float(c) for light in lights for c in light.position] + [0.0] * 3 * padding
+    colours = [float(c) for light in lights for c in light.colour] + [0.0] * 4 * padding
+    radii = [float(light.radius) for light in lights] + [1.0] * padding
+    return {
+        "u_light_pos": tuple(positions),
+        "u_light_colour": tuple(colours),
+        "u_light_radius": tuple(radii),
+    }
 
 
 def apply_material(
@@ -123,7 +153,10 @@ def draw_mesh(
     resources = frame.resources
     program = resources.program(material.program)
     apply_frame(program, frame)
-    apply_lights(program, lights)
+    if lights is frame.lights:
+        apply_frame_lights(program, frame)
+    else:
+        apply_lights(program, lights)
     set_uniform(program, "u_model", transform.matrix())
     set_uniform(program, "u_normal_matrix", transform.normal_matrix())
     apply_material(program, material, frame)
