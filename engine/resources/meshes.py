@@ -101,12 +101,8 @@ def heightmap(
 
 def grid_indices(rows: int, cols: int) -> np.ndarray:
     """Two counter-clockwise (seen from +Y) triangles per grid cell, as uint32."""
-    base = (np.arange(rows - 1, dtype=np.uint32)[:, None] * cols) + np.arange(
-        cols - 1, dtype=np.uint32
-    )[None, :]
-    base = base.reshape(-1)
-    a, b, c, d = base, base + cols, base + cols + 1, base + 1
     # (a, b, c): a=(i, j), b=(i+1, j), c=(i+1, j+1) winds counter-clockwise seen from +Y.
+    a, b, c, d = grid_corners(rows, cols)
     return np.stack([a, b, c, c, d, a], axis=1).reshape(-1).astype(np.uint32)
 
 
@@ -126,8 +122,7 @@ def sphere(segments: int = 48, rings: int = 24) -> MeshData:
     # v grows northwards (+Y-ish); cross(N, T) points south, so the handedness is -1.
     tangents4 = np.hstack([tangents, -np.ones((tangents.shape[0], 1))])
     # Winding: counter-clockwise seen from outside.
-    a, b, c, d = grid_corners(rings + 1, segments + 1)
-    indices = np.stack([a, b, c, c, d, a], axis=1).reshape(-1).astype(np.uint32)
+    indices = grid_indices(rings + 1, segments + 1)
     n = normals.shape[0]
     return MeshData(
         normals.astype(np.float32),
@@ -140,7 +135,11 @@ def sphere(segments: int = 48, rings: int = 24) -> MeshData:
 
 
 def grid_corners(rows: int, cols: int) -> tuple[np.ndarray, ...]:
-    base = (np.arange(rows - 1)[:, None] * cols + np.arange(cols - 1)[None, :]).reshape(-1)
+    """Each cell's corners (i, j), (i+1, j), (i+1, j+1), (i, j+1) as vertex indices."""
+    base = (
+        np.arange(rows - 1, dtype=np.uint32)[:, None] * np.uint32(cols)
+        + np.arange(cols - 1, dtype=np.uint32)[None, :]
+    ).reshape(-1)
     return base, base + cols, base + cols + 1, base + 1
 
 

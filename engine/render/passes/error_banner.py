@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import textwrap
-from typing import ClassVar
 
 from engine.components import OverlayState, ReloadErrors
 from engine.render.frame import Frame
-from engine.render.pass_base import RenderPass
-from engine.render.text import TextRenderer, overlay_font_px
+from engine.render.overlay import TextOverlayPass
 
 MARGIN = 12
 PADDING = 8
@@ -19,7 +17,7 @@ PALE = (1.0, 0.86, 0.86, 1.0)
 HEADLINE = "reload failed - still drawing the last good version; fix the file and save"
 
 
-class ErrorBannerPass(RenderPass):
+class ErrorBannerPass(TextOverlayPass):
     """Draw every :class:`ReloadErrors`' messages along the bottom of the screen, if any.
 
     Drawn after every other pass, overlays included, so nothing covers it. With no such
@@ -29,12 +27,9 @@ class ErrorBannerPass(RenderPass):
     name = "error_banner"
     after = ("skybox", "terrain", "water", "reflective", "help_overlay", "stats_overlay")
     query = (ReloadErrors,)
-    programs = ("text",)
-    overlay: ClassVar[bool] = True  # drawn over the picture; not a scene pass to toggle
 
     def __init__(self) -> None:
         super().__init__()
-        self.text: TextRenderer | None = None
         self._key: tuple[object, ...] | None = None
         self._lines: list[str] = []
 
@@ -44,11 +39,8 @@ class ErrorBannerPass(RenderPass):
         if not shown:
             return
         ratio = next((s.pixel_ratio for _, s in frame.world.query_one(OverlayState)), 1.0)
-        size = overlay_font_px(frame.viewport[1], ratio)
-        if self.text is None or self.text.size_px != size:
-            self.release()
-            assert self.ctx is not None and self.resources is not None, "setup() not called"
-            self.text = TextRenderer(self.ctx, self.resources, size)
+        text = self.text_for(frame, ratio)
+        size = text.size_px
         margin = round(MARGIN * ratio)
         key = (tuple((id(e), e.revision) for e in shown), frame.viewport[0], size)
         if key != self._key:
@@ -70,9 +62,7 @@ class ErrorBannerPass(RenderPass):
         )
 
     def release(self) -> None:
-        if self.text is not None:
-            self.text.release()
-            self.text = None
+        super().release()
         self._key = None
 
 

@@ -2,20 +2,16 @@
 
 from __future__ import annotations
 
-from typing import ClassVar
-
 from engine.components import Camera, FlyCamera, FrameStats, OverlayState
-from engine.errors import PipelineError
 from engine.render.frame import Frame
-from engine.render.pass_base import RenderPass
-from engine.render.text import TextRenderer, overlay_font_px
+from engine.render.overlay import TextOverlayPass
 
 MARGIN = 16
 HEADING = (1.0, 0.85, 0.4, 1.0)
 BODY = (1.0, 1.0, 1.0, 1.0)
 
 
-class StatsOverlayPass(RenderPass):
+class StatsOverlayPass(TextOverlayPass):
     """Draw the first :class:`FrameStats` at the top right when :class:`OverlayState` says.
 
     The numbers come from components the app refreshes a few times a second, so they
@@ -25,12 +21,9 @@ class StatsOverlayPass(RenderPass):
     name = "stats_overlay"
     after = ("skybox", "terrain", "water", "reflective", "help_overlay")
     query = (OverlayState, FrameStats)
-    programs = ("text",)
-    overlay: ClassVar[bool] = True  # drawn over the picture; not a scene pass to toggle
 
     def __init__(self) -> None:
         super().__init__()
-        self.text: TextRenderer | None = None
         self._revision = -1
         self._lines: list[str] = []
 
@@ -44,22 +37,12 @@ class StatsOverlayPass(RenderPass):
         if stats.revision != self._revision or not self._lines:
             self._lines = format_stats(stats, _camera_line(frame))
             self._revision = stats.revision
-        size = overlay_font_px(frame.viewport[1], state.pixel_ratio)
-        if self.text is None or self.text.size_px != size:
-            self.release()
-            if self.ctx is None or self.resources is None:
-                raise PipelineError(f"render pass {self.name!r} drew before its setup()")
-            self.text = TextRenderer(self.ctx, self.resources, size)
+        text = self.text_for(frame, state.pixel_ratio)
         margin = round(MARGIN * state.pixel_ratio)
-        width, _ = self.text.measure(self._lines)
+        width, _ = text.measure(self._lines)
         x = max(0, frame.viewport[0] - width - margin)
         colours = [HEADING] + [BODY] * (len(self._lines) - 1)
-        self.text.draw(frame.target, frame.viewport, self._lines, (x, margin), colours=colours)
-
-    def release(self) -> None:
-        if self.text is not None:
-            self.text.release()
-            self.text = None
+        text.draw(frame.target, frame.viewport, self._lines, (x, margin), colours=colours)
 
 
 def _camera_line(frame: Frame) -> list[str]:
