@@ -16,6 +16,7 @@ from PIL import Image
 
 from engine import math3d
 from engine.resources import meshes
+from engine.resources.manager import default_anisotropy
 from game import demo, paths
 
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.M)
@@ -33,13 +34,14 @@ def _program(ctx: moderngl.Context, name: str) -> moderngl.Program:
 
 
 def _texture(ctx: moderngl.Context, name: str) -> moderngl.Texture:
+    """A mipmapped texture, filtered as the engine filters it on this renderer."""
     image = Image.open(paths.ASSETS / name)
     mode = "RGBA" if image.mode == "RGBA" else "RGB"
     pixels = np.flipud(np.asarray(image.convert(mode)))
     tex = ctx.texture((pixels.shape[1], pixels.shape[0]), pixels.shape[2], pixels.tobytes())
     tex.build_mipmaps()
     tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
-    tex.anisotropy = 8.0
+    tex.anisotropy = default_anisotropy(ctx)
     return tex
 
 
