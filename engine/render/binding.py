@@ -64,11 +64,34 @@ def uniform_bytes(member: moderngl.Uniform, value: Any) -> bytes:
 
 
 def apply_frame(program: moderngl.Program, frame: Frame) -> None:
-    set_uniform(program, "u_view", frame.view)
-    set_uniform(program, "u_projection", frame.projection)
-    set_uniform(program, "u_camera_pos", frame.camera_position)
-    set_uniform(program, "u_time", float(frame.time))
+    """The frame's camera and time; packed once per frame, written where a program differs."""
+    packed = frame.__dict__.get("_packed_frame")
+    if packed is None:
+        packed = frame.__dict__["_packed_frame"] = {
+            "u_view": np.ascontiguousarray(frame.view.T, dtype=np.float32).tobytes(),
+            "u_projection": np.ascontiguousarray(frame.projection.T, dtype=np.float32).tobytes(),
+            "u_camera_pos": np.asarray(frame.camera_position, dtype=np.float32).tobytes(),
+            "u_time": np.float32(frame.time).tobytes(),
+        }
+    for name, data in packed.items():
+        write_packed(program, name, data)
     set_uniform(program, "u_viewport", frame.viewport)
+
+
+def write_packed(program: moderngl.Program, name: str, data: bytes) -> None:
+    """Write already packed float bytes to a float uniform, skipping unchanged values."""
+    member = program.get(name, None)
+    if member is None:
+        return
+    if member.fmt[-1] != "f" or len(data) != 4 * member.dimension * member.array_length:
+        raise TarnError(f"uniform {name!r} is declared {member.fmt}, not the engine's type")
+    cache = program.extra
+    if cache is None:
+        cache = program.extra = {}
+    last = cache.get(name)
+    if last is None or last[1] != data:
+        member.write(data)
+    cache[name] = (None, data)
 
 
 def apply_lights(program: moderngl.Program, lights: list[Light]) -> None:
@@ -161,5 +184,4 @@ def draw_mesh(
     set_uniform(program, "u_normal_matrix", transform.normal_matrix())
     apply_material(program, material, frame)
     apply_gl_state(frame, material)
-    vao = resources.vertex_array(mesh, material.program)
-    vao.render(resources.mesh(mesh).mode)
+    resources.vertex_array(mesh, material.program).render()

@@ -227,6 +227,8 @@ class ResourceManager:
     def vertex_array(self, mesh: Mesh, program_name: str) -> moderngl.VertexArray:
         """The vertex array binding ``mesh`` to the current program called ``program_name``.
 
+        Its ``mode`` is the mesh's primitive, so ``vao.render()`` needs no argument.
+
         Cached per (mesh, program); rebuilt when the program was swapped by a reload, so the
         geometry itself survives every shader change.
         """
@@ -240,6 +242,7 @@ class ResourceManager:
         vao = self.ctx.vertex_array(
             program, [(gpu.vbo, *_vertex_format(program))], gpu.ibo, index_element_size=4
         )
+        vao.mode = gpu.mode  # so vao.render() draws the mesh's own primitive
         gpu.vertex_arrays[program_name] = vao
         return vao
 

@@ -41,6 +41,6 @@ class SkyboxPass(RenderPass):
         # The sky is infinitely far: it must neither hide nor be hidden by depth.
         frame.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
         frame.target.depth_mask = False
-        resources.vertex_array(self._quad, "skybox").render(moderngl.TRIANGLE_STRIP)
+        resources.vertex_array(self._quad, "skybox").render()
         frame.target.depth_mask = True
         frame.ctx.enable(moderngl.DEPTH_TEST)
