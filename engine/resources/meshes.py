@@ -119,8 +119,9 @@ def sphere(segments: int = 48, rings: int = 24) -> MeshData:
         -1, 3
     )
     uv = np.stack([lon_g / (2 * np.pi), 1.0 - lat_g / np.pi], axis=-1).reshape(-1, 2)
-    # v grows northwards (+Y-ish); cross(N, T) points south, so the handedness is -1.
-    tangents4 = np.hstack([tangents, -np.ones((tangents.shape[0], 1))])
+    # v grows northwards and cross(N, T) points north too (at the equator facing +Z,
+    # cross(+Z, +X) = +Y), so the handedness is +1.
+    tangents4 = np.hstack([tangents, np.ones((tangents.shape[0], 1))])
     # Winding: counter-clockwise seen from outside.
     indices = grid_indices(rings + 1, segments + 1)
     n = normals.shape[0]

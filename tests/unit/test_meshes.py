@@ -89,3 +89,22 @@ def test_interleaved_layout_matches_the_attribute_table():
     flat = data.interleaved()
     assert flat.shape == (4, sum(size for _, size in meshes.VERTEX_ATTRIBUTES))
     assert np.allclose(flat[:, :3], data.positions)
+
+
+@pytest.mark.parametrize("builder", [meshes.cube, meshes.sphere, meshes.quad])
+def test_bitangent_follows_increasing_v(builder):
+    """cross(N, T) * w must point along dP/dv, or normal maps come out with green flipped."""
+    data = builder()
+    b = np.cross(data.normals, data.tangents[:, :3]) * data.tangents[:, 3:]
+    if data.indices is None:  # the quad: a strip of two triangles
+        tris = np.array([[0, 1, 2], [2, 1, 3]])
+    else:
+        tris = data.indices.reshape(-1, 3)
+    p, uv = data.positions[tris], data.texcoords[tris]
+    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    d1, d2 = uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]
+    det = d1[:, 0] * d2[:, 1] - d2[:, 0] * d1[:, 1]
+    keep = np.abs(det) > 1e-9
+    dp_dv = (e2 * d1[:, :1] - e1 * d2[:, :1])[keep] / det[keep, None]
+    corner_b = b[tris[keep, 0]]
+    assert (np.sum(dp_dv * corner_b, axis=1) > 0).mean() > 0.99
