@@ -23,7 +23,7 @@ import moderngl
 from engine.camera_controller import FlyCameraController
 from engine.clock import SceneClock
 from engine.components import Camera, FlyCamera, FrameStats, Name, OverlayState
-from engine.errors import TarnError
+from engine.errors import PipelineError, TarnError
 from engine.input import InputState, default_key_bindings
 from engine.render.frame import active_camera
 from engine.render.pass_base import RenderPass
@@ -198,16 +198,18 @@ class App:
             raise TarnError("the app's window is not open")
         return self._overlay
 
-    def replace_pipeline(self, pipeline: Pipeline) -> None:
+    def replace_pipeline(self, pipeline: Pipeline, set_up: bool = False) -> None:
         """Swap in another pipeline between frames (a reloaded scene's new pass order).
 
-        The new one is set up on the app's context first; passes both share keep their
-        on/off state and GPU timing stays as it was; the old one is then released.
+        The new one is set up on the app's context first (unless ``set_up`` says the caller
+        did); if that fails it is released and the old one keeps drawing. Passes both share
+        keep their on/off state and GPU timing stays as it was; the old one is then released.
         """
         if self._handles.renderer is None:
             raise TarnError("the app's window is not open")
         old = self._handles.renderer.pipeline
-        pipeline.setup(self.ctx, self.resources)
+        if not set_up:
+            setup_or_release(pipeline, self.ctx, self.resources)
         pipeline.measure_gpu = old.measure_gpu
         enabled = {p.name: p.enabled for p in old.passes}
         for render_pass in pipeline.passes:
@@ -569,3 +571,12 @@ class App:
 
 def _stats_text(stats: dict[str, dict[str, int]]) -> str:
     return ", ".join(f"{kind} {v['count']} ({v['bytes']} B)" for kind, v in stats.items())
+
+
+def setup_or_release(pipeline: Pipeline, ctx: moderngl.Context, resources: ResourceManager) -> None:
+    """Set ``pipeline`` up; if any pass fails, release what was made and raise PipelineError."""
+    try:
+        pipeline.setup(ctx, resources)
+    except Exception as exc:  # a plugin pass may raise anything; nothing may leak
+        pipeline.release()
+        raise PipelineError(f"a render pass failed to set up: {exc}") from exc

@@ -131,23 +131,25 @@ class SceneReloadStep:
         if result.ok:
             pipeline, self._pipeline = self._pipeline, None
             if result.passes_changed and pipeline is not None:
-                try:
-                    app.replace_pipeline(pipeline)
-                except TarnError as exc:  # a plugin pass whose own setup fails
-                    error = f"{self.scene.path}: scene.passes: {exc} (kept the old passes)"
-                    log.error("%s", error)
+                app.replace_pipeline(pipeline, set_up=True)
+            elif pipeline is not None:
+                pipeline.release()
             summary = result.changes.summary()
             app.notify(
                 f"reloaded scene {self.reloader.scene.path.name}: {summary} "
                 f"in {result.seconds * 1e3:.1f} ms"
             )
         else:
+            if self._pipeline is not None:  # prepared for a scene that was then refused
+                self._pipeline.release()
+                self._pipeline = None
             app.notify("scene reload failed; the running scene stays")
         self._publish(app, error)
 
     def _prepare(self, app: App, new: Scene) -> None:
         """Everything that can fail, before the world changes: resources, pipeline."""
-        from engine.app import build_pipeline  # the app's order: scene passes, then overlays
+        # The app's order: scene passes, then overlays.
+        from engine.app import build_pipeline, setup_or_release
         from engine.scene.runtime import preload
 
         preload(new, app.resources)
@@ -155,9 +157,9 @@ class SceneReloadStep:
         self._pipeline = None
         if new.passes != self.reloader.scene.passes:
             pipeline = build_pipeline(new.passes)
-            for render_pass in pipeline.passes:  # a broken shader fails here, not mid-swap
-                for program in render_pass.programs:
-                    app.resources.program(program)
+            # Set up now, before the world changes: a broken shader or a plugin pass whose
+            # setup fails rejects the whole save, and the next save tries again.
+            setup_or_release(pipeline, app.ctx, app.resources)
             self._pipeline = pipeline
 
     def _publish(self, app: App, error: str | None) -> None:
