@@ -15,6 +15,8 @@ class World:
     """Owns one esper world; every call switches to it first, so callers never have to."""
 
     def __init__(self, name: str | None = None) -> None:
+        if name == "default":
+            raise ValueError("esper's 'default' world cannot be owned (or deleted) by a World")
         self.name = name or f"tarn-world-{uuid.uuid4().hex[:12]}"
         esper.switch_world(self.name)
 

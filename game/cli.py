@@ -181,8 +181,11 @@ def run_render(args: argparse.Namespace) -> int:
         shader_roots=shader_roots(args),
     )
     image = render_still(options)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    image.save(args.out)
+    try:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        image.save(args.out)
+    except (ValueError, OSError) as exc:  # an unknown suffix, a folder we cannot write
+        raise TarnError(f"--out {args.out}: cannot write the image ({exc})") from None
     print(f"wrote {args.out} ({options.size[0]}x{options.size[1]})")
     return 0
 

@@ -71,5 +71,7 @@ class AssetFinder:
             except ResourceError:
                 continue
         tried = ", ".join(stem + s for s in suffixes)
-        searched = ", ".join(str(r) for r in self.roots)
+        alias, sep, _ = stem.partition(":")
+        roots = [self.mounts[alias]] if sep and alias in self.mounts else self.roots
+        searched = ", ".join(str(r) for r in roots)
         raise ResourceError(f"asset {stem!r} not found as any of {tried}; searched: {searched}")

@@ -70,6 +70,7 @@ def test_missing_skybox_face_names_it(tmp_path: Path):
     )
     assert result.returncode == 1
     assert "px" in result.stderr and "not found" in result.stderr
+    assert str((tmp_path / "pack").resolve()) in result.stderr  # where it looked
 
 
 def test_bad_size_is_a_usage_error(tmp_path: Path):
@@ -80,3 +81,10 @@ def test_bad_size_is_a_usage_error(tmp_path: Path):
 def test_assets_exist_for_a_fresh_clone():
     for name in ("heightmaps/terrain.raw", "textures/rock.png", "cubemaps/sky/px.png"):
         assert (ASSETS / name).is_file()
+
+
+def test_unwritable_output_is_one_clear_error(tmp_path: Path):
+    result = run_game("render", "--out", str(tmp_path / "shot.xyz"), "--size", "32x32")
+    assert result.returncode == 1
+    assert "--out" in result.stderr and "shot.xyz" in result.stderr
+    assert "Traceback" not in result.stderr

@@ -206,3 +206,14 @@ def test_uniform_kinds_survive_a_round_trip(world: World):
         assert material.texture_matrix[0, 0] == 2.0
     finally:
         again.delete()
+
+
+def test_saving_keeps_a_shareable_file_mode(tmp_path: Path):
+    scene = load_scene(LEVELS / "demo.toml", asset_roots=[ASSETS], shader_roots=[SHADERS])
+    target = tmp_path / "mine.toml"
+    target.write_text("")
+    target.chmod(0o644)
+    save_scene(scene, target)
+    assert target.stat().st_mode & 0o777 == 0o644
+    fresh = save_scene(scene, tmp_path / "new.toml")
+    assert fresh.stat().st_mode & 0o044, "a new scene file is readable by others (umask)"
