@@ -92,6 +92,7 @@ class ResourceManager:
         key = (name, repeat)
         entry = self._textures.get(key)
         if entry is None:
+            self._check_open()
             path = self.assets.find(name)
             entry = TextureEntry(self._upload_texture(path, repeat), [path], 0)
             entry.nbytes = _texture_bytes(entry.texture, mipmapped=True)
@@ -120,6 +121,7 @@ class ResourceManager:
         """A cube map from a folder of six faces, uploaded in GL order with no flip."""
         entry = self._cubemaps.get(name)
         if entry is None:
+            self._check_open()
             paths = self.cube_face_paths(name)
             texture = self._upload_cubemap(paths)
             entry = TextureEntry(texture, paths, _texture_bytes(texture, mipmapped=True))
@@ -143,13 +145,13 @@ class ResourceManager:
         return list(self._textures)
 
     def texture_files(self, name: str, repeat: bool = True) -> list[Path]:
-        return list(self._textures[(name, repeat)].files)
+        return list(_cached(self._textures, (name, repeat), "texture").files)
 
     def cubemap_names(self) -> list[str]:
         return list(self._cubemaps)
 
     def cubemap_files(self, name: str) -> list[Path]:
-        return list(self._cubemaps[name].files)
+        return list(_cached(self._cubemaps, name, "cube map").files)
 
     def reload_texture(self, name: str, repeat: bool = True) -> moderngl.Texture:
         """Re-read a cached texture from disk and swap it in; on error keep the old one.
@@ -158,7 +160,7 @@ class ResourceManager:
         example half-written); the cache then still holds the last good texture.
         """
         key = (name, repeat)
-        old = self._textures[key]
+        old = _cached(self._textures, key, "texture")
         path = self.assets.find(name)
         texture = self._upload_texture(path, repeat)
         self._textures[key] = TextureEntry(texture, [path], _texture_bytes(texture, mipmapped=True))
@@ -167,7 +169,7 @@ class ResourceManager:
 
     def reload_cubemap(self, name: str) -> moderngl.TextureCube:
         """Re-read a cached cube map's six faces and swap it in; on error keep the old one."""
-        old = self._cubemaps[name]
+        old = _cached(self._cubemaps, name, "cube map")
         paths = self.cube_face_paths(name)
         texture = self._upload_cubemap(paths)
         self._cubemaps[name] = TextureEntry(texture, paths, _texture_bytes(texture, mipmapped=True))
@@ -189,6 +191,7 @@ class ResourceManager:
         key = mesh.key()
         gpu = self._meshes.get(key)
         if gpu is None:
+            self._check_open()
             gpu = self._upload_mesh(self.build_mesh_data(mesh))
             self._meshes[key] = gpu
         return gpu
@@ -252,6 +255,7 @@ class ResourceManager:
         """The program ``name`` built from ``name.vert`` + ``name.frag`` (+ ``name.geom``)."""
         entry = self._programs.get(name)
         if entry is None:
+            self._check_open()
             program, files = self.compile_program(name)
             entry = ProgramEntry(program, files)
             self._programs[name] = entry
@@ -321,15 +325,20 @@ class ResourceManager:
 
     def program_generation(self, name: str) -> int:
         """How many times ``name`` was replaced: lets a caller see that a swap happened."""
-        return self._programs[name].generation
+        return _cached(self._programs, name, "program").generation
 
     def program_names(self) -> list[str]:
         return list(self._programs)
 
     def program_files(self, name: str) -> list[Path]:
-        return list(self._programs[name].files)
+        return list(_cached(self._programs, name, "program").files)
 
     # ---- bookkeeping -----------------------------------------------------------------
+
+    def _check_open(self) -> None:
+        """After close() nothing may be made: it would never be released."""
+        if self._closed:
+            raise ResourceError("the resource manager was closed; nothing more can be loaded")
 
     def stats(self) -> dict[str, dict[str, int]]:
         """Counts and GPU bytes by kind: proof that nothing leaked."""
@@ -393,6 +402,14 @@ def default_anisotropy(ctx: moderngl.Context) -> float:
     if any(name in renderer for name in SOFTWARE_RENDERERS):
         return 1.0
     return float(min(8.0, ctx.max_anisotropy))
+
+
+def _cached(table: dict, key: Any, kind: str) -> Any:
+    """The cache entry for ``key``, or a ResourceError saying it was never loaded."""
+    entry = table.get(key)
+    if entry is None:
+        raise ResourceError(f"no {kind} {key!r} is loaded; known: {sorted(map(str, table))}")
+    return entry
 
 
 def _texture_bytes(texture: moderngl.Texture | moderngl.TextureCube, mipmapped: bool) -> int:

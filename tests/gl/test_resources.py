@@ -156,3 +156,15 @@ def test_heightmap_mesh_matches_the_file(resources):
     raw = np.frombuffer((ASSETS / "heightmaps/terrain.raw").read_bytes(), np.uint8)
     assert gpu.vertex_count == 257 * 257
     assert np.allclose(gpu.data.positions[:, 1], raw.astype(np.float32) * 1.25)
+
+
+def test_unknown_keys_and_use_after_close_are_resource_errors(ctx):
+    manager = ResourceManager(ctx, AssetFinder([ASSETS]), [SHADERS])
+    with pytest.raises(ResourceError, match=r"no program 'nope' is loaded"):
+        manager.program_files("nope")
+    with pytest.raises(ResourceError, match=r"no texture"):
+        manager.reload_texture("textures/rock.png")
+    manager.close()
+    with pytest.raises(ResourceError, match="closed"):
+        manager.texture("textures/rock.png")
+    assert all(v["count"] == 0 for v in manager.stats().values())
