@@ -26,7 +26,7 @@ from engine.components import Camera, FlyCamera, FrameStats, Name, OverlayState
 from engine.errors import PipelineError, TarnError
 from engine.input import InputState, default_key_bindings
 from engine.render.frame import active_camera
-from engine.render.pass_base import RenderPass
+from engine.render.pass_base import RenderPass, is_overlay
 from engine.render.pipeline import Pipeline, discover_passes, resolve_order
 from engine.render.present import Presenter
 from engine.render.target import OffscreenTarget
@@ -99,11 +99,6 @@ class PhaseTimes:
     present_ms: float
     swap_ms: float
     frame_ms: float
-
-
-def is_overlay(render_pass: type[RenderPass] | RenderPass) -> bool:
-    """Overlay passes draw over the finished picture; number keys do not toggle them."""
-    return bool(getattr(render_pass, "overlay", False))
 
 
 def build_pipeline(passes: Sequence[str] | None) -> Pipeline:

@@ -9,12 +9,14 @@ from typing import TYPE_CHECKING
 
 from engine.components import Name, ReloadErrors
 from engine.render.frame import build_frame
+from engine.render.pass_base import is_overlay
 from engine.render.target import OffscreenTarget
 from engine.resources.hot_reload import PROGRAM, HotReloader, Reload
 from engine.resources.watcher import DEFAULT_DEBOUNCE
 
 if TYPE_CHECKING:
     from engine.app import App
+
 
 PROBE_SIZE = (64, 36)
 
@@ -76,7 +78,11 @@ class HotReloadStep:
                 frame = build_frame(
                     app.world, app.ctx, app.resources, framebuffer, PROBE_SIZE, app.clock.time
                 )
-                app.pipeline.render(frame)
+                # The scene passes only, outside the pipeline: overlays would rebuild their
+                # glyph atlas at the probe's tiny size, and the F3 timings would show the probe.
+                for render_pass in app.pipeline.passes:
+                    if render_pass.enabled and not is_overlay(render_pass):
+                        render_pass.render(frame)
 
             self.reloader.run_frame(draw)
         finally:

@@ -40,3 +40,8 @@ class RenderPass:
 
     def release(self) -> None:
         """Release GL objects the pass made itself; shared resources belong to the manager."""
+
+
+def is_overlay(render_pass: type[RenderPass] | RenderPass) -> bool:
+    """Overlay passes draw over the finished picture; number keys do not toggle them."""
+    return bool(getattr(render_pass, "overlay", False))
