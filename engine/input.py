@@ -8,8 +8,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-MOVE_ACTIONS: tuple[str, ...] = ("forward", "back", "left", "right", "up", "down", "fast")
-
 
 @dataclass
 class InputState:

@@ -142,7 +142,3 @@ def change_camera(camera: Camera, changes: dict[str, Any]) -> None:
             camera.position = np.array(value, dtype=np.float32).reshape(3)
         else:
             setattr(camera, key, float(value))
-
-
-def _build_demo(world: World, options: StillOptions, sky: str) -> None:
-    demo.build_demo(world, options.camera, sky=sky)

@@ -104,7 +104,6 @@ def bench_frames(frames: int, size: tuple[int, int]) -> dict:
             baseline_frame(True)
         done += n
 
-    engine_pixels = None
     renderer.draw(world, target.framebuffer, size, clock.time)
     engine_pixels = target.read_pixels().astype(np.int16)
     baseline.draw(target.framebuffer, size, clock.time)
@@ -159,11 +158,10 @@ def print_table(result: dict) -> None:
         f"\nheightmap mesh {mesh['size']}x{mesh['size']}: median {mesh['median_s']:.3f} s "
         f"(min {mesh['min_s']:.3f} s; target < 0.5 s)"
     )
-    for key in ("window", "scene"):
-        if key in result:
-            print(f"\n{key}:")
-            for name, value in result[key].items():
-                print(f"  {name:<40} {value}")
+    if "window" in result:
+        print("\nwindowed loop (tools/bench_window.py):")
+        for name, value in result["window"].items():
+            print(f"  {name:<40} {value}")
 
 
 def main(argv: list[str] | None = None) -> int:

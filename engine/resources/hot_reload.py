@@ -54,11 +54,6 @@ class ReloadError:
     message: str
     locations: tuple[tuple[str, int], ...] = ()
 
-    @property
-    def headline(self) -> str:
-        """The first line of the message: what a one-line banner shows."""
-        return self.message.splitlines()[0] if self.message else self.resource
-
 
 @dataclass(frozen=True)
 class Reload:

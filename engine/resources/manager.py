@@ -43,7 +43,6 @@ class GpuMesh:
     vertex_count: int
     index_count: int
     mode: int
-    data: meshes.MeshData
     vertex_arrays: dict[str, moderngl.VertexArray] = field(default_factory=dict)
 
 
@@ -225,7 +224,7 @@ class ResourceManager:
         ibo = self.ctx.buffer(data.indices.tobytes()) if data.indices is not None else None
         mode = moderngl.TRIANGLE_STRIP if data.primitive == "triangle_strip" else moderngl.TRIANGLES
         count = int(data.indices.size) if data.indices is not None else data.vertex_count
-        return GpuMesh(vbo, ibo, data.vertex_count, count, mode, data)
+        return GpuMesh(vbo, ibo, data.vertex_count, count, mode)
 
     def vertex_array(self, mesh: Mesh, program_name: str) -> moderngl.VertexArray:
         """The vertex array binding ``mesh`` to the current program called ``program_name``.

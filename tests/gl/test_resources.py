@@ -155,7 +155,8 @@ def test_heightmap_mesh_matches_the_file(resources):
     gpu = resources.mesh(Mesh("heightmap", "heightmaps/terrain.raw"))
     raw = np.frombuffer((ASSETS / "heightmaps/terrain.raw").read_bytes(), np.uint8)
     assert gpu.vertex_count == 257 * 257
-    assert np.allclose(gpu.data.positions[:, 1], raw.astype(np.float32) * 1.25)
+    vertices = np.frombuffer(gpu.vbo.read(), np.float32).reshape(gpu.vertex_count, 16)
+    assert np.allclose(vertices[:, 1], raw.astype(np.float32) * 1.25)  # y of in_position
 
 
 def test_unknown_keys_and_use_after_close_are_resource_errors(ctx):
