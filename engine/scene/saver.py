@@ -57,6 +57,10 @@ def entity_defs(world: World) -> list[EntityDef]:
                 components[spec.key] = spec.dump(component)
             else:
                 skipped.add(kind.__name__)
+        if not components and prefab is None and (kinds := _kinds(world, entity)) - {Name}:
+            # Only run-time state (the app's overlay, reload errors): not part of the scene.
+            skipped.update(k.__name__ for k in kinds - {Name})
+            continue
         if name is None:
             raise SceneError(
                 f"entity {entity} has no Name component; every saved entity needs a unique Name"
@@ -69,6 +73,10 @@ def entity_defs(world: World) -> list[EntityDef]:
     if skipped:
         log.warning("not saved (not part of the scene format): %s", ", ".join(sorted(skipped)))
     return defs
+
+
+def _kinds(world: World, entity: int) -> set[type]:
+    return {type(c) for c in world.components_for_entity(entity)}
 
 
 def world_snapshot(world: World) -> dict[str, dict[str, Any]]:

@@ -217,3 +217,21 @@ def test_saving_keeps_a_shareable_file_mode(tmp_path: Path):
     assert target.stat().st_mode & 0o777 == 0o644
     fresh = save_scene(scene, tmp_path / "new.toml")
     assert fresh.stat().st_mode & 0o044, "a new scene file is readable by others (umask)"
+
+
+def test_run_time_entities_are_not_saved(tmp_path: Path):
+    from engine.components import FrameStats, OverlayState
+
+    scene = load_scene(LEVELS / "demo.toml", asset_roots=[ASSETS], shader_roots=[SHADERS])
+    world = fresh_world_from(scene)
+    try:
+        world.create_entity(Name("app-overlay"), OverlayState(), FrameStats())
+        saved = save_scene(scene_from_world(world, like=scene), tmp_path / "out.toml")
+        assert "app-overlay" not in saved.read_text()
+        again = fresh_world_from(load_scene(saved, asset_roots=[ASSETS], shader_roots=[SHADERS]))
+        try:
+            assert len(again.entities()) == len(world.entities()) - 1
+        finally:
+            again.delete()
+    finally:
+        world.delete()
