@@ -1,4 +1,4 @@
-"""Logic systems (esper processors) the engine ships; each reads the scene clock."""
+"""Logic systems (esper processors) that animate the scene from the scene clock."""
 
 from __future__ import annotations
 

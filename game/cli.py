@@ -82,14 +82,14 @@ def build_parser() -> argparse.ArgumentParser:
         type=parse_passes,
         default=None,
         metavar="A,B",
-        help=f"render only these passes, in pipeline order (default: {','.join(DEFAULT_PASSES)})",
+        help="render only these passes, in pipeline order (default: all of the scene's)",
     )
     render.add_argument(
         "--skybox",
         type=Path,
         default=None,
         metavar="DIR",
-        help="folder of six faces px nx py ny pz nz (.png or .jpg)",
+        help="folder of six faces px nx py ny pz nz (.png, .jpg or .tga)",
     )
     add_shaders_option(render)
     add_scene_option(render)
