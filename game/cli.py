@@ -10,7 +10,7 @@ from pathlib import Path
 
 from engine.errors import TarnError
 from game import demo, paths, play
-from game.still import DEFAULT_PASSES, StillOptions, render_still
+from game.still import StillOptions, render_still
 
 log = logging.getLogger("game")
 
