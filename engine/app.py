@@ -314,7 +314,7 @@ class App:
             self._handles.processors.append(water)
         camera = active_camera(self.world)
         if not any(cam is camera for _, (cam, _fly) in self.world.query(Camera, FlyCamera)):
-            for entity, cam in self.world.query_one(Camera):
+            for entity, cam in self.world.query_component(Camera):
                 if cam is camera:
                     self.world.add_component(entity, FlyCamera())
 

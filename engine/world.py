@@ -57,7 +57,8 @@ class World:
         self.activate()
         return esper.get_components(*component_types)
 
-    def query_one(self, component_type: type[T]) -> Iterator[tuple[int, T]]:
+    def query_component(self, component_type: type[T]) -> Iterator[tuple[int, T]]:
+        """Every entity with a ``component_type``, as esper's ``get_component`` gives them."""
         self.activate()
         return iter(esper.get_component(component_type))
 

@@ -117,7 +117,7 @@ def apply_camera(
         wanted = {**start, "fov": camera.fov, **wanted}
     if not wanted:
         return
-    active = next((c for _, c in world.query_one(Camera) if c.active), None)
+    active = next((c for _, c in world.query_component(Camera) if c.active), None)
     if active is None:  # a scene with no camera: the options give the whole view
         active = Camera()
         world.create_entity(active)
@@ -129,10 +129,10 @@ def swap_sky(world: World, sky: str) -> None:
 
     Cube maps other than the background's (a mirror's own) are left as they are.
     """
-    old = {skybox.cubemap for _, skybox in world.query_one(Skybox)}
-    for _, skybox in world.query_one(Skybox):
+    old = {skybox.cubemap for _, skybox in world.query_component(Skybox)}
+    for _, skybox in world.query_component(Skybox):
         skybox.cubemap = sky
-    for _, material in world.query_one(Material):
+    for _, material in world.query_component(Material):
         material.cubemaps = {k: sky if v in old else v for k, v in material.cubemaps.items()}
 
 

@@ -35,7 +35,7 @@ class Frame:
 
 def active_camera(world: World) -> Camera:
     """The first camera marked active; a scene without one is an error."""
-    for _, camera in world.query_one(Camera):
+    for _, camera in world.query_component(Camera):
         if camera.active:
             return camera
     raise TarnError("the scene has no active Camera entity")
@@ -61,5 +61,5 @@ def build_frame(
         time=time,
         viewport=viewport,
         target=target,
-        lights=[light for _, light in world.query_one(Light)],
+        lights=[light for _, light in world.query_component(Light)],
     )

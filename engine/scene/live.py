@@ -42,7 +42,7 @@ class SceneChanges:
 
 
 def _active_camera_entity(world: World) -> int | None:
-    for entity, camera in world.query_one(Camera):
+    for entity, camera in world.query_component(Camera):
         if camera.active:
             return entity
     return None
@@ -69,7 +69,7 @@ def apply_scene(world: World, scene: Scene, previous: Scene | None = None) -> Sc
     """
     changes = SceneChanges()
     existing: dict[str, int] = {}
-    for entity, name in world.query_one(Name):
+    for entity, name in world.query_component(Name):
         existing.setdefault(name.value, entity)
     camera_entity = _active_camera_entity(world)
     wanted = {d.name for d in scene.entities}

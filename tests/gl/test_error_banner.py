@@ -90,7 +90,7 @@ def banner_share(pixels: np.ndarray) -> float:
 
 
 def errors_of(app: StandInApp) -> ReloadErrors:
-    return next(e for _, e in app.world.query_one(ReloadErrors))
+    return next(e for _, e in app.world.query_component(ReloadErrors))
 
 
 def test_a_broken_shader_shows_a_banner_until_it_is_fixed(

@@ -189,7 +189,7 @@ def test_editing_the_sky_shader_shows_within_the_next_frames(scene: Scene) -> No
     assert not is_colour(sky(before), GREEN)
     terrain = scene.resources.program("terrain")
     water = scene.resources.program("water")
-    camera = scene.world.query_one(demo.Camera).__next__()[1]
+    camera = scene.world.query_component(demo.Camera).__next__()[1]
     camera_before = (camera.position.copy(), camera.yaw, camera.pitch)
 
     (scene.shaders / "skybox.frag").write_text(solid_sky(GREEN))

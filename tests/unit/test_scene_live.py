@@ -51,7 +51,7 @@ def scene(text: str) -> Scene:
 
 
 def ids(world: World) -> dict[str, int]:
-    return {name.value: entity for entity, name in world.query_one(Name)}
+    return {name.value: entity for entity, name in world.query_component(Name)}
 
 
 def test_unchanged_scene_changes_nothing(world: World):

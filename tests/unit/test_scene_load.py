@@ -61,9 +61,9 @@ def test_gallery_has_every_new_kind_of_entity(world: World):
     }
     assert cubes == {"cubemaps/sunset", "cubemaps/sky"}
     assert world.component(names["portal"], Reflective).mode == "portal"
-    columns = [e for e, p in world.query_one(Prefab) if p.name == "column"]
+    columns = [e for e, p in world.query_component(Prefab) if p.name == "column"]
     assert len(columns) == 6
-    assert len(list(world.query_one(Light))) == 4
+    assert len(list(world.query_component(Light))) == 4
 
 
 def test_prefab_instances_share_the_template_and_override_fields():

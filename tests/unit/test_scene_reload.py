@@ -65,7 +65,7 @@ def start(level: Path, world: World, clock: Clock) -> SceneReloader:
 
 
 def names(world: World) -> dict[str, int]:
-    return {n.value: e for e, n in world.query_one(Name)}
+    return {n.value: e for e, n in world.query_component(Name)}
 
 
 def settle(reloader: SceneReloader, clock: Clock):

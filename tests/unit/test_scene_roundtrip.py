@@ -201,7 +201,7 @@ def test_uniform_kinds_survive_a_round_trip(world: World):
     again = fresh_world_from(reload(text))
     try:
         assert world_snapshot(again) == world_snapshot(world)
-        material = next(m for _, m in again.query_one(Material))
+        material = next(m for _, m in again.query_component(Material))
         assert material.uniforms["u_count"] == 3 and material.uniforms["u_flag"] is True
         assert material.texture_matrix[0, 0] == 2.0
     finally:

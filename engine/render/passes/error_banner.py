@@ -35,10 +35,10 @@ class ErrorBannerPass(TextOverlayPass):
 
     def render(self, frame: Frame) -> None:
         # Every source of reload errors (shaders and textures, the scene file) has its own.
-        shown = [e for _, e in frame.world.query_one(ReloadErrors) if e.messages]
+        shown = [e for _, e in frame.world.query_component(ReloadErrors) if e.messages]
         if not shown:
             return
-        ratio = next((s.pixel_ratio for _, s in frame.world.query_one(OverlayState)), 1.0)
+        ratio = next((s.pixel_ratio for _, s in frame.world.query_component(OverlayState)), 1.0)
         text = self.text_for(frame, ratio)
         size = text.size_px
         margin = round(MARGIN * ratio)

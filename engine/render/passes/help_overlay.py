@@ -21,7 +21,7 @@ class HelpOverlayPass(TextOverlayPass):
     query = (OverlayState,)
 
     def render(self, frame: Frame) -> None:
-        state = next((s for _, s in frame.world.query_one(OverlayState)), None)
+        state = next((s for _, s in frame.world.query_component(OverlayState)), None)
         if state is None or not state.help or not state.help_lines:
             return
         text = self.text_for(frame, state.pixel_ratio)

@@ -28,7 +28,7 @@ class SkyboxPass(RenderPass):
         self._quad = Mesh("quad")
 
     def render(self, frame: Frame) -> None:
-        skyboxes = list(frame.world.query_one(Skybox))
+        skyboxes = list(frame.world.query_component(Skybox))
         if not skyboxes:
             return
         _, skybox = skyboxes[0]

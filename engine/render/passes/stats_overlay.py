@@ -46,7 +46,7 @@ class StatsOverlayPass(TextOverlayPass):
 
 
 def _camera_line(frame: Frame) -> list[str]:
-    for _, camera in frame.world.query_one(Camera):
+    for _, camera in frame.world.query_component(Camera):
         if camera.active:
             x, y, z = (float(v) for v in camera.position)
             line = f"camera {x:.0f},{y:.0f},{z:.0f}  yaw {camera.yaw:.1f}  pitch {camera.pitch:.1f}"

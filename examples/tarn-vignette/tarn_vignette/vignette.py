@@ -62,7 +62,7 @@ class VignettePass(RenderPass):
     def settings(self, frame: Frame) -> dict[str, Any]:
         """The scene's settings for this pass over the defaults; bad values warn once."""
         values = dict(DEFAULTS)
-        for _, settings in frame.world.query_one(PassSettings):
+        for _, settings in frame.world.query_component(PassSettings):
             if settings.pass_name == self.name:
                 values.update(settings.values)
                 break
