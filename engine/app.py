@@ -101,7 +101,7 @@ class PhaseTimes:
     frame_ms: float
 
 
-def build_pipeline(passes: Sequence[str] | None) -> Pipeline:
+def build_app_pipeline(passes: Sequence[str] | None) -> Pipeline:
     """The scene passes in their declared order, then every overlay pass, drawn last."""
     registry = discover_passes()
     default = resolve_order(None, registry)
@@ -249,7 +249,7 @@ class App:
         handles.window, handles.ctx = window, ctx
         try:
             handles.resources = ResourceManager(ctx, self.assets, self.shader_roots)
-            handles.renderer = Renderer(ctx, handles.resources, build_pipeline(options.passes))
+            handles.renderer = Renderer(ctx, handles.resources, build_app_pipeline(options.passes))
             handles.presenter = Presenter(ctx, handles.resources)
             self._install_systems()
             self._install_overlay()
@@ -547,10 +547,8 @@ class App:
         self.input.move_mouse(dx, dy)
 
     def _on_mouse_press(self, x: int, y: int, button: int, modifiers: int) -> None:
-        if self._first_input:
-            self._first_touch()
-        else:
-            self.capture_mouse(True)
+        self._first_touch()
+        self.capture_mouse(True)  # a click after Esc captures the mouse again
 
     def _on_mouse_scroll(self, x: int, y: int, scroll_x: float, scroll_y: float) -> None:
         self.input.turn_wheel(scroll_y)

@@ -185,14 +185,6 @@ class Pipeline:
     def set_enabled(self, name: str, enabled: bool) -> None:
         self.get(name).enabled = enabled
 
-    def toggle(self, index: int) -> RenderPass | None:
-        """Flip pass number ``index`` (0-based, pipeline order); None if out of range."""
-        if 0 <= index < len(self.passes):
-            render_pass = self.passes[index]
-            render_pass.enabled = not render_pass.enabled
-            return render_pass
-        return None
-
     def only(self, names: Iterable[str]) -> None:
         """Enable exactly the named passes (validated), keeping the pipeline order."""
         wanted = set(names)

@@ -149,14 +149,14 @@ class SceneReloadStep:
     def _prepare(self, app: App, new: Scene) -> None:
         """Everything that can fail, before the world changes: resources, pipeline."""
         # The app's order: scene passes, then overlays.
-        from engine.app import build_pipeline, setup_or_release
+        from engine.app import build_app_pipeline, setup_or_release
         from engine.scene.runtime import preload
 
         preload(new, app.resources)
         assert self.reloader is not None
         self._pipeline = None
         if new.passes != self.reloader.scene.passes:
-            pipeline = build_pipeline(new.passes)
+            pipeline = build_app_pipeline(new.passes)
             # Set up now, before the world changes: a broken shader or a plugin pass whose
             # setup fails rejects the whole save, and the next save tries again.
             setup_or_release(pipeline, app.ctx, app.resources)

@@ -70,10 +70,9 @@ def test_constraints_bind_only_passes_that_are_present(registry):
 
 def test_passes_toggle_at_run_time(registry):
     pipeline = Pipeline.from_names(["sky", "ground", "water"], registry)
-    assert pipeline.toggle(1).name == "ground"
+    pipeline.set_enabled("ground", False)
     assert [p.enabled for p in pipeline.passes] == [True, False, True]
     pipeline.only(["water"])
     assert [p.enabled for p in pipeline.passes] == [False, False, True]
-    assert pipeline.toggle(7) is None
     with pytest.raises(PipelineError, match="no pass 'nope'"):
         pipeline.only(["nope"])

@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import pytest
 from PIL import Image
 
-from engine.app import HELP_LINES, build_pipeline, is_overlay
+from engine.app import HELP_LINES, build_app_pipeline, is_overlay
 from engine.components import FrameStats
 from engine.input import InputState
 from engine.render.passes.stats_overlay import format_stats
@@ -100,7 +100,7 @@ def test_an_old_driver_is_refused_naming_its_version():
 
 
 def test_overlays_are_discovered_and_drawn_after_the_scene():
-    pipeline = build_pipeline(None)
+    pipeline = build_app_pipeline(None)
     kinds = [is_overlay(p) for p in pipeline.passes]
     first_overlay = kinds.index(True)
     assert all(kinds[first_overlay:]), f"a scene pass after an overlay: {pipeline.names}"
@@ -110,7 +110,7 @@ def test_overlays_are_discovered_and_drawn_after_the_scene():
 
 
 def test_a_chosen_pass_list_still_gets_the_overlays():
-    names = build_pipeline(["skybox", "water"]).names
+    names = build_app_pipeline(["skybox", "water"]).names
     assert names[:2] == ["skybox", "water"]
     assert {"help_overlay", "stats_overlay"} <= set(names[2:])
     assert "terrain" not in names
