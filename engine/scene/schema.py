@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -48,16 +49,21 @@ REQUIRED: Any = object()  # a field with no default: the author must give it
 IDENTITY = [[1.0 if i == j else 0.0 for j in range(4)] for i in range(4)]
 
 # Parameters each mesh builder understands (engine.resources.manager.build_mesh_data).
-MESH_PARAMS: dict[str, dict[str, Number]] = {
-    "quad": {},
-    "cube": {},
-    "sphere": {"segments": Number(3, 1024, integer=True), "rings": Number(2, 512, integer=True)},
-    "heightmap": {
-        "cell_size": Number(above=0.0),
-        "height_scale": Number(-1e6, 1e6),
-        "uv_scale": Number(above=0.0),
-    },
-}
+MESH_PARAMS: Mapping[str, Mapping[str, Number]] = MappingProxyType(
+    {
+        "quad": {},
+        "cube": {},
+        "sphere": {
+            "segments": Number(3, 1024, integer=True),
+            "rings": Number(2, 512, integer=True),
+        },
+        "heightmap": {
+            "cell_size": Number(above=0.0),
+            "height_scale": Number(-1e6, 1e6),
+            "uv_scale": Number(above=0.0),
+        },
+    }
+)
 
 
 @dataclass(frozen=True)
@@ -310,6 +316,11 @@ COMPONENT_SPECS: tuple[ComponentSpec, ...] = (
     ),
 )
 
-COMPONENTS: dict[str, ComponentSpec] = {spec.key: spec for spec in COMPONENT_SPECS}
-BY_TYPE: dict[type, ComponentSpec] = {spec.cls: spec for spec in COMPONENT_SPECS}
+# Read-only views: the schema is shared by every loader and saver in the process.
+COMPONENTS: Mapping[str, ComponentSpec] = MappingProxyType(
+    {spec.key: spec for spec in COMPONENT_SPECS}
+)
+BY_TYPE: Mapping[type, ComponentSpec] = MappingProxyType(
+    {spec.cls: spec for spec in COMPONENT_SPECS}
+)
 ENTITY_KEYS = ("name", "prefab")
