@@ -70,7 +70,7 @@ class _Watched:
     """The files whose change reloads a resource, and folders that retry it while broken.
 
     ``files`` are statted every sweep; ``slow_files`` (textures, shader stages that do not
-    exist) and ``retry_dirs`` every few sweeps, which halves the idle cost.
+    exist) and ``retry_dirs`` every few sweeps, which saves most of the idle cost.
     """
 
     kind: str

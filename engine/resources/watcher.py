@@ -24,8 +24,8 @@ than the debounce, is reported at once instead of one frame later. (A change who
 did not move, such as a file seen mid-truncation, or a deletion, waits out the debounce
 from when it was seen: see :func:`written_at`.) Tests that
 drive the watcher on a simulated clock turn it off. Paths watched as *slow* (textures,
-stages that do not exist) are statted on every ``slow_every``-th sweep only, halving the
-idle cost.
+stages that do not exist) are statted on every ``slow_every``-th sweep only: they are
+most of the paths, so this cuts most of the idle cost.
 """
 
 from __future__ import annotations
