@@ -30,6 +30,28 @@ class MeshData:
     indices: np.ndarray | None  # (m,) uint32, or None for a plain vertex list
     primitive: str = "triangles"  # "triangles" or "triangle_strip"
 
+    @classmethod
+    def white(
+        cls,
+        positions: np.ndarray,
+        normals: np.ndarray,
+        tangents: np.ndarray,
+        texcoords: np.ndarray,
+        indices: np.ndarray | None,
+        primitive: str = "triangles",
+    ) -> MeshData:
+        """A mesh with white vertex colours, every array cast to the upload types."""
+        f32 = np.float32
+        return cls(
+            np.asarray(positions, f32),
+            np.asarray(normals, f32),
+            np.asarray(tangents, f32),
+            np.asarray(texcoords, f32),
+            np.ones((len(positions), 4), dtype=f32),
+            None if indices is None else np.asarray(indices, np.uint32),
+            primitive,
+        )
+
     @property
     def vertex_count(self) -> int:
         return int(self.positions.shape[0])
@@ -43,10 +65,6 @@ class MeshData:
         )
 
 
-def _white(n: int) -> np.ndarray:
-    return np.ones((n, 4), dtype=np.float32)
-
-
 def quad() -> MeshData:
     """A 2x2 quad in the XY plane facing -Z, drawn as a triangle strip (as in the tutorial)."""
     positions = np.array([[-1, -1, 0], [-1, 1, 0], [1, -1, 0], [1, 1, 0]], dtype=np.float32)
@@ -54,7 +72,7 @@ def quad() -> MeshData:
     normals = np.tile(np.array([0, 0, -1], dtype=np.float32), (4, 1))
     # v grows as y falls, so dP/dv = -Y = cross(N, T): handedness +1.
     tangents = np.tile(np.array([1, 0, 0, 1], dtype=np.float32), (4, 1))
-    return MeshData(positions, normals, tangents, texcoords, _white(4), None, "triangle_strip")
+    return MeshData.white(positions, normals, tangents, texcoords, None, "triangle_strip")
 
 
 def heightmap(
@@ -87,16 +105,7 @@ def heightmap(
     ).reshape(-1, 4)
 
     texcoords = np.stack([jj, ii], axis=-1).reshape(-1, 2) * np.float32(uv_scale)
-    indices = grid_indices(rows, cols)
-    n = positions.shape[0]
-    return MeshData(
-        positions.astype(np.float32),
-        normals.astype(np.float32),
-        tangents4.astype(np.float32),
-        texcoords.astype(np.float32),
-        _white(n),
-        indices,
-    )
+    return MeshData.white(positions, normals, tangents4, texcoords, grid_indices(rows, cols))
 
 
 def grid_indices(rows: int, cols: int) -> np.ndarray:
@@ -123,16 +132,7 @@ def sphere(segments: int = 48, rings: int = 24) -> MeshData:
     # cross(+Z, +X) = +Y), so the handedness is +1.
     tangents4 = np.hstack([tangents, np.ones((tangents.shape[0], 1))])
     # Winding: counter-clockwise seen from outside.
-    indices = grid_indices(rings + 1, segments + 1)
-    n = normals.shape[0]
-    return MeshData(
-        normals.astype(np.float32),
-        normals.astype(np.float32),
-        tangents4.astype(np.float32),
-        uv.astype(np.float32),
-        _white(n),
-        indices,
-    )
+    return MeshData.white(normals, normals, tangents4, uv, grid_indices(rings + 1, segments + 1))
 
 
 def grid_corners(rows: int, cols: int) -> tuple[np.ndarray, ...]:
@@ -166,11 +166,6 @@ def cube() -> MeshData:
         uvs.append((corners + 1.0) / 2.0)
         o = 4 * f
         indices += [o, o + 1, o + 2, o + 2, o + 3, o]
-    return MeshData(
-        np.vstack(positions).astype(np.float32),
-        np.vstack(normals).astype(np.float32),
-        np.vstack(tangents).astype(np.float32),
-        np.vstack(uvs).astype(np.float32),
-        _white(24),
-        np.array(indices, dtype=np.uint32),
+    return MeshData.white(
+        np.vstack(positions), np.vstack(normals), np.vstack(tangents), np.vstack(uvs), indices
     )
