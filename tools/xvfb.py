@@ -85,13 +85,20 @@ def _read_display_number(fd: int, process: subprocess.Popen, log: IO[bytes]) -> 
 
 
 def stop_xvfb(server: Xvfb) -> None:
-    server.process.terminate()
-    try:
-        server.process.wait(timeout=10)
-    except subprocess.TimeoutExpired:
-        server.process.kill()
-        server.process.wait(timeout=10)
+    terminate(server.process)
     server.log.close()
+
+
+def terminate(process: subprocess.Popen, timeout: float = 10.0) -> None:
+    """Ask a process to end; kill it if it has not within ``timeout`` seconds."""
+    if process.poll() is not None:
+        return
+    process.terminate()
+    try:
+        process.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait(timeout=timeout)
 
 
 @contextmanager

@@ -15,6 +15,8 @@ import numpy as np
 import pytest
 from PIL import Image, ImageGrab
 
+from tools.xvfb import terminate
+
 REPO = Path(__file__).resolve().parents[2]
 SIZE = (480, 270)  # small: llvmpipe draws the demo level at ~10-15 frames a second here
 START_TIMEOUT_S = 60.0
@@ -172,13 +174,7 @@ class Game:
         return code
 
     def stop(self) -> None:
-        if self.process.poll() is None:
-            self.process.terminate()
-            try:
-                self.process.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait(timeout=10)
+        terminate(self.process)
 
 
 # The view the pixel tests reason about: level with the horizon, looking down -Z across
