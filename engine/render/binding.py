@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from typing import Any
 
 import moderngl
@@ -18,12 +19,54 @@ _DTYPES = {"f": np.float32, "i": np.int32, "u": np.uint32, "d": np.float64}
 _IMMUTABLE = (tuple, int, float, bool, str)
 
 
-def set_uniform(program: moderngl.Program, name: str, value: Any) -> None:
+@dataclass
+class DrawCall:
+    """One draw worked out ahead: the uniform writes, texture binds and state it needs.
+
+    Passes prepare every draw of a frame before any pass draws (``RenderPass.prepare``):
+    on a CPU renderer a draw call evicts Python's caches, so Python that runs before the
+    first draw runs several times faster than the same Python run between draws.
+    """
+
+    program: moderngl.Program | None = None
+    vao: moderngl.VertexArray | None = None
+    writes: list[tuple[Any, bytes]] = field(default_factory=list)
+    textures: list[tuple[Any, int]] = field(default_factory=list)
+    blend: bool = False
+    depth_write: bool = True
+
+    def submit(self, frame: Frame) -> None:
+        """Issue the GL calls, in the order they were prepared."""
+        for member, data in self.writes:
+            member.write(data)
+        for texture, unit in self.textures:
+            texture.use(unit)
+        ctx = frame.ctx
+        ctx.enable(moderngl.DEPTH_TEST)
+        if self.blend:
+            ctx.enable(moderngl.BLEND)
+            ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        else:
+            ctx.disable(moderngl.BLEND)
+        frame.target.depth_mask = self.depth_write
+        if self.vao is not None:
+            self.vao.render()
+
+    def forget(self) -> None:
+        """Never submitted: drop the program's record of written values, so none is skipped."""
+        if self.program is not None:
+            self.program.extra = None
+
+
+def set_uniform(
+    program: moderngl.Program, name: str, value: Any, into: DrawCall | None = None
+) -> None:
     """Set ``name`` if the program uses it; drivers drop unused uniforms, so absence is fine.
 
     The bytes last written are kept in ``program.extra``, so a value that did not change
     since the last frame costs a comparison, not a GL call. A new program (a hot reload)
-    starts with an empty cache and so receives every value again.
+    starts with an empty cache and so receives every value again. With ``into`` the write
+    is recorded for :meth:`DrawCall.submit` instead of made now.
     """
     member = program.get(name, None)
     if member is None:
@@ -38,8 +81,15 @@ def set_uniform(program: moderngl.Program, name: str, value: Any) -> None:
         return
     data = uniform_bytes(member, value)
     if last is None or last[1] != data:
-        member.write(data)
+        _write(member, data, into)
     cache[name] = (value, data)
+
+
+def _write(member: Any, data: bytes, into: DrawCall | None) -> None:
+    if into is None:
+        member.write(data)
+    else:
+        into.writes.append((member, data))
 
 
 def _is_immutable(value: Any) -> bool:
@@ -63,7 +113,7 @@ def uniform_bytes(member: moderngl.Uniform, value: Any) -> bytes:
     return flat[:count].tobytes()
 
 
-def apply_frame(program: moderngl.Program, frame: Frame) -> None:
+def apply_frame(program: moderngl.Program, frame: Frame, into: DrawCall | None = None) -> None:
     """The frame's camera and time; packed once per frame, written where a program differs."""
     packed = frame.__dict__.get("_packed_frame")
     if packed is None:
@@ -74,11 +124,13 @@ def apply_frame(program: moderngl.Program, frame: Frame) -> None:
             "u_time": np.float32(frame.time).tobytes(),
         }
     for name, data in packed.items():
-        write_packed(program, name, data)
-    set_uniform(program, "u_viewport", frame.viewport)
+        write_packed(program, name, data, into)
+    set_uniform(program, "u_viewport", frame.viewport, into)
 
 
-def write_packed(program: moderngl.Program, name: str, data: bytes) -> None:
+def write_packed(
+    program: moderngl.Program, name: str, data: bytes, into: DrawCall | None = None
+) -> None:
     """Write already packed float bytes to a float uniform, skipping unchanged values."""
     member = program.get(name, None)
     if member is None:
@@ -90,33 +142,37 @@ def write_packed(program: moderngl.Program, name: str, data: bytes) -> None:
         cache = program.extra = {}
     last = cache.get(name)
     if last is None or last[1] != data:
-        member.write(data)
+        _write(member, data, into)
     cache[name] = (None, data)
 
 
-def apply_lights(program: moderngl.Program, lights: list[Light]) -> None:
+def apply_lights(
+    program: moderngl.Program, lights: list[Light], into: DrawCall | None = None
+) -> None:
     """Fill the ``u_light_*`` arrays; the shaders loop over ``u_light_count`` of them."""
     lights = lights[:MAX_LIGHTS]
     if "u_light_count" not in program:
         return
-    set_uniform(program, "u_light_count", len(lights))
+    set_uniform(program, "u_light_count", len(lights), into)
     if not lights:
         return
     for name, values in light_arrays(lights).items():
-        set_uniform(program, name, values)
+        set_uniform(program, name, values, into)
 
 
-def apply_frame_lights(program: moderngl.Program, frame: Frame) -> None:
+def apply_frame_lights(
+    program: moderngl.Program, frame: Frame, into: DrawCall | None = None
+) -> None:
     """:func:`apply_lights` for the frame's lights, packed once per frame for every program."""
     if "u_light_count" not in program:
         return
     packed = frame.__dict__.get("_light_arrays")
     if packed is None:
         packed = frame.__dict__["_light_arrays"] = light_arrays(frame.lights[:MAX_LIGHTS])
-    set_uniform(program, "u_light_count", min(len(frame.lights), MAX_LIGHTS))
+    set_uniform(program, "u_light_count", min(len(frame.lights), MAX_LIGHTS), into)
     if frame.lights:
         for name, values in packed.items():
-            set_uniform(program, name, values)
+            set_uniform(program, name, values, into)
 
 
 def light_arrays(lights: list[Light]) -> dict[str, tuple[float, ...]]:
@@ -133,36 +189,55 @@ def light_arrays(lights: list[Light]) -> dict[str, tuple[float, ...]]:
 
 
 def apply_material(
-    program: moderngl.Program, material: Material, frame: Frame, first_unit: int = 0
+    program: moderngl.Program,
+    material: Material,
+    frame: Frame,
+    first_unit: int = 0,
+    into: DrawCall | None = None,
 ) -> int:
     """Bind the material's textures and set its uniforms; return the next free unit."""
     unit = first_unit
-    for sampler, name in material.textures.items():
+    bound = [
+        (sampler, frame.resources.texture(name)) for sampler, name in material.textures.items()
+    ] + [(sampler, frame.resources.cubemap(name)) for sampler, name in material.cubemaps.items()]
+    for sampler, texture in bound:
         if sampler in program:
-            frame.resources.texture(name).use(unit)
-            set_uniform(program, sampler, unit)
-            unit += 1
-    for sampler, name in material.cubemaps.items():
-        if sampler in program:
-            frame.resources.cubemap(name).use(unit)
-            set_uniform(program, sampler, unit)
+            if into is None:
+                texture.use(unit)
+            else:
+                into.textures.append((texture, unit))
+            set_uniform(program, sampler, unit, into)
             unit += 1
     for name, value in material.uniforms.items():
-        set_uniform(program, name, value)
-    set_uniform(program, "u_texture_matrix", material.texture_matrix)
+        set_uniform(program, name, value, into)
+    set_uniform(program, "u_texture_matrix", material.texture_matrix, into)
     return unit
 
 
-def apply_gl_state(frame: Frame, material: Material) -> None:
-    """Blending and depth writes as the material asks; depth test always on."""
-    ctx = frame.ctx
-    ctx.enable(moderngl.DEPTH_TEST)
-    if material.blend:
-        ctx.enable(moderngl.BLEND)
-        ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+def prepare_draw(
+    frame: Frame,
+    transform: Transform,
+    mesh: Mesh,
+    material: Material,
+    lights: list[Light],
+    uniforms: dict[str, Any] | None = None,
+) -> DrawCall:
+    """Work out one mesh entity's draw (the common body of the lit passes), GL calls aside."""
+    resources = frame.resources
+    program = resources.program(material.program)
+    call = DrawCall(program=program, blend=material.blend, depth_write=material.depth_write)
+    apply_frame(program, frame, call)
+    if lights is frame.lights:
+        apply_frame_lights(program, frame, call)
     else:
-        ctx.disable(moderngl.BLEND)
-    frame.target.depth_mask = material.depth_write
+        apply_lights(program, lights, call)
+    set_uniform(program, "u_model", transform.matrix(), call)
+    set_uniform(program, "u_normal_matrix", transform.normal_matrix(), call)
+    for name, value in (uniforms or {}).items():
+        set_uniform(program, name, value, call)
+    apply_material(program, material, frame, into=call)
+    call.vao = resources.vertex_array(mesh, material.program)
+    return call
 
 
 def draw_mesh(
@@ -172,16 +247,5 @@ def draw_mesh(
     material: Material,
     lights: list[Light],
 ) -> None:
-    """Draw one mesh entity with its material: the common body of the lit passes."""
-    resources = frame.resources
-    program = resources.program(material.program)
-    apply_frame(program, frame)
-    if lights is frame.lights:
-        apply_frame_lights(program, frame)
-    else:
-        apply_lights(program, lights)
-    set_uniform(program, "u_model", transform.matrix())
-    set_uniform(program, "u_normal_matrix", transform.normal_matrix())
-    apply_material(program, material, frame)
-    apply_gl_state(frame, material)
-    resources.vertex_array(mesh, material.program).render()
+    """Draw one mesh entity with its material now."""
+    prepare_draw(frame, transform, mesh, material, lights).submit(frame)

@@ -22,6 +22,21 @@ class TextOverlayPass(RenderPass):
     def __init__(self) -> None:
         super().__init__()
         self.text: TextRenderer | None = None
+        self._hidden_in: Frame | None = None
+
+    def visible(self, frame: Frame) -> bool:
+        """Whether there is anything to draw this frame; a cheap look at the components."""
+        return True
+
+    def prepare(self, frame: Frame) -> None:
+        # Decided before the scene draws: most frames show no overlay at all.
+        self._hidden_in = None if self.visible(frame) else frame
+
+    def hidden(self, frame: Frame) -> bool:
+        """True when this frame has nothing to draw (as prepared, or asked now)."""
+        if self._hidden_in is frame:
+            return True
+        return not self.visible(frame)
 
     def text_for(self, frame: Frame, pixel_ratio: float) -> TextRenderer:
         """The text renderer at the font size for this viewport height and pixel ratio."""

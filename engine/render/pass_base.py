@@ -35,6 +35,13 @@ class RenderPass:
         for program in self.programs:
             resources.program(program)
 
+    def prepare(self, frame: Frame) -> None:
+        """Do this frame's CPU work (queries, sorting, uniform packing) before any pass draws.
+
+        The pipeline calls every enabled pass's ``prepare`` first, then every ``render``.
+        Optional: a pass that does all its work in ``render`` still works.
+        """
+
     def render(self, frame: Frame) -> None:
         raise NotImplementedError
 

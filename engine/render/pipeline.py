@@ -199,19 +199,25 @@ class Pipeline:
             render_pass.setup(ctx, resources)
 
     def render(self, frame: Frame) -> None:
-        """Run every enabled pass; with ``measure_gpu`` wrap each in a GL time query.
+        """Prepare every enabled pass, then render each; ``measure_gpu`` adds time queries.
 
-        Query results are read by :meth:`collect_gpu_timings`, called at the start of the
-        next frame (or by whoever finished this one), so reading them never stalls the
-        frame that issued them.
+        A pass's CPU time is its prepare plus its render. Query results are read by
+        :meth:`collect_gpu_timings`, called at the start of the next frame (or by whoever
+        finished this one), so reading them never stalls the frame that issued them.
         """
         self.collect_gpu_timings()
+        prepared: dict[str, float] = {}
+        for render_pass in self.passes:
+            if render_pass.enabled:
+                start = time.perf_counter()
+                render_pass.prepare(frame)
+                prepared[render_pass.name] = time.perf_counter() - start
         for render_pass in self.passes:
             timing = self.timings[render_pass.name]
             if not render_pass.enabled:
                 timing.cpu_ms = timing.gpu_ms = 0.0
                 continue
-            start = time.perf_counter()
+            start = time.perf_counter() - prepared.get(render_pass.name, 0.0)
             if self.measure_gpu:
                 query = self._queries.get(render_pass.name)
                 if query is None:

@@ -33,11 +33,14 @@ class ErrorBannerPass(TextOverlayPass):
         self._key: tuple[object, ...] | None = None
         self._lines: list[str] = []
 
+    def visible(self, frame: Frame) -> bool:
+        return any(e.messages for _, e in frame.world.query_component(ReloadErrors))
+
     def render(self, frame: Frame) -> None:
+        if self.hidden(frame):
+            return
         # Every source of reload errors (shaders and textures, the scene file) has its own.
         shown = [e for _, e in frame.world.query_component(ReloadErrors) if e.messages]
-        if not shown:
-            return
         ratio = next((s.pixel_ratio for _, s in frame.world.query_component(OverlayState)), 1.0)
         text = self.text_for(frame, ratio)
         size = text.size_px

@@ -20,10 +20,14 @@ class HelpOverlayPass(TextOverlayPass):
     after = ("skybox", "terrain", "water", "reflective")
     query = (OverlayState,)
 
-    def render(self, frame: Frame) -> None:
+    def visible(self, frame: Frame) -> bool:
         state = next((s for _, s in frame.world.query_component(OverlayState)), None)
-        if state is None or not state.help or not state.help_lines:
+        return state is not None and state.help and bool(state.help_lines)
+
+    def render(self, frame: Frame) -> None:
+        if self.hidden(frame):
             return
+        state = next(s for _, s in frame.world.query_component(OverlayState))
         text = self.text_for(frame, state.pixel_ratio)
         margin = round(MARGIN * state.pixel_ratio)
         text.draw(frame.target, frame.viewport, state.help_lines, (margin, margin))

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 from engine.components import Material, Mesh, Reflective, Transform
-from engine.render.binding import draw_mesh, set_uniform
+from engine.render.binding import DrawCall, prepare_draw
 from engine.render.frame import Frame
-from engine.render.pass_base import RenderPass
+from engine.render.prepared import PreparedPass
 
 
-class ReflectivePass(RenderPass):
+class ReflectivePass(PreparedPass):
     """Draw Reflective entities opaque, after the terrain and before translucent water.
 
     Each samples its own material's ``u_cube``, so a mirror can show another sky than the
@@ -21,9 +21,15 @@ class ReflectivePass(RenderPass):
     query = (Transform, Mesh, Material, Reflective)
     programs = ("reflective",)
 
-    def render(self, frame: Frame) -> None:
-        for _, (transform, mesh, material, reflective) in frame.world.query(*self.query):
-            program = frame.resources.program(material.program)
-            set_uniform(program, "u_tint", reflective.tint)
-            set_uniform(program, "u_portal", 1 if reflective.mode == "portal" else 0)
-            draw_mesh(frame, transform, mesh, material, frame.lights)
+    def draws(self, frame: Frame) -> list[DrawCall]:
+        return [
+            prepare_draw(
+                frame,
+                transform,
+                mesh,
+                material,
+                frame.lights,
+                {"u_tint": reflective.tint, "u_portal": 1 if reflective.mode == "portal" else 0},
+            )
+            for _, (transform, mesh, material, reflective) in frame.world.query(*self.query)
+        ]

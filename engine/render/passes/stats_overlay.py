@@ -27,13 +27,14 @@ class StatsOverlayPass(TextOverlayPass):
         self._revision = -1
         self._lines: list[str] = []
 
-    def render(self, frame: Frame) -> None:
+    def visible(self, frame: Frame) -> bool:
         found = next(iter(frame.world.query(*self.query)), None)
-        if found is None:
+        return found is not None and found[1][0].stats
+
+    def render(self, frame: Frame) -> None:
+        if self.hidden(frame):
             return
-        _, (state, stats) = found
-        if not state.stats:
-            return
+        _, (state, stats) = next(iter(frame.world.query(*self.query)))
         if stats.revision != self._revision or not self._lines:
             self._lines = format_stats(stats, _camera_line(frame))
             self._revision = stats.revision

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 from engine.components import Material, Mesh, Terrain, Transform
-from engine.render.binding import draw_mesh
+from engine.render.binding import DrawCall, prepare_draw
 from engine.render.frame import Frame
-from engine.render.pass_base import RenderPass
+from engine.render.prepared import PreparedPass
 
 
-class LitTerrainPass(RenderPass):
+class LitTerrainPass(PreparedPass):
     """Draw every Terrain entity opaque, lit by every Light (up to eight)."""
 
     name = "terrain"
@@ -16,6 +16,8 @@ class LitTerrainPass(RenderPass):
     query = (Transform, Mesh, Material, Terrain)
     programs = ("terrain",)
 
-    def render(self, frame: Frame) -> None:
-        for _, (transform, mesh, material, _tag) in frame.world.query(*self.query):
-            draw_mesh(frame, transform, mesh, material, frame.lights)
+    def draws(self, frame: Frame) -> list[DrawCall]:
+        return [
+            prepare_draw(frame, transform, mesh, material, frame.lights)
+            for _, (transform, mesh, material, _tag) in frame.world.query(*self.query)
+        ]
