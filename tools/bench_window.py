@@ -12,10 +12,16 @@ inside the draw call), ``Framebuffer.clear``, ``Framebuffer.read``, ``Buffer.wri
 waits for rasterisation). A between-frames hook records the clock and that total once
 per frame, so each loop cycle (events, hooks, systems, passes, present, swap) gives
 
-    python outside GL = cycle wall time - time inside the wrapped GL calls.
+    python outside heavy GL = cycle wall time - time inside those calls.
 
-Cheap state calls (uniform writes, texture binds, ``Framebuffer.use``) are not wrapped,
-so they count as Python: the figure errs on the side of more Python, not less. It is
+Cheap state calls (uniform uploads, texture binds, enable/disable, ``Framebuffer.use``,
+viewport, depth mask and blend function) are GL calls too and are timed apart, so
+
+    python outside GL = cycle wall time - heavy GL calls - GL state calls
+
+and the table also shows the stricter reading that counts the state calls as Python.
+The timers' own overhead (two ``perf_counter`` calls per wrapped call, a few dozen calls
+a frame) lands inside the GL totals; it is some microseconds a frame. It is
 measured in the real loop, not a warm micro-benchmark, because Python right after the
 driver blocks runs slower on these machines. The first ``WARMUP`` frames (resource
 loading, shader compilation) are left out. Each run is a fresh process; the table shows
@@ -91,27 +97,40 @@ def measure_window_loop(
 
 
 class GLTimer:
-    """Adds the duration of every wrapped call to ``total`` seconds."""
+    """Adds the duration of every wrapped call to ``total`` (work-handing GL calls) or to
+    ``state_total`` (cheap GL state calls), in seconds."""
 
     def __init__(self) -> None:
         self.total = 0.0
+        self.state_total = 0.0
         self.calls = 0
 
-    def wrap(self, owner: Any, name: str, stub: bool = False) -> None:
+    def wrap(self, owner: Any, name: str, stub: bool = False, state: bool = False) -> None:
         """Time ``owner.name``; with ``stub``, skip the call itself (no GL work at all)."""
         original: Callable = getattr(owner, name)
         if stub:
             original = _nothing
+        setattr(owner, name, self._timed(original, state))
 
+    def wrap_setter(self, owner: Any, name: str) -> None:
+        """Time assignments to the property ``owner.name`` (a GL state change)."""
+        prop = owner.__dict__[name]
+        setattr(owner, name, property(prop.fget, self._timed(prop.fset, True), prop.fdel))
+
+    def _timed(self, original: Callable, state: bool) -> Callable:
         def timed(*args: Any, **kwargs: Any) -> Any:
             start = time.perf_counter()
             try:
                 return original(*args, **kwargs)
             finally:
-                self.total += time.perf_counter() - start
+                spent = time.perf_counter() - start
+                if state:
+                    self.state_total += spent
+                else:
+                    self.total += spent
                 self.calls += 1
 
-        setattr(owner, name, timed)
+        return timed
 
 
 def _nothing(*_args: Any, **_kwargs: Any) -> None:
@@ -138,13 +157,31 @@ def _child(frames: int, size: tuple[int, int], stub_gl: bool = False) -> dict:
         (pyglet.window.Window, "flip"),
     ):
         timer.wrap(owner, name, stub=stub_gl)
+    # Cheap state calls, timed apart: binds, uniform uploads, enables, framebuffer state.
+    for owner, name in (
+        (moderngl.Texture, "use"),
+        (moderngl.TextureCube, "use"),
+        (moderngl.Uniform, "write"),
+        (moderngl.Context, "enable"),
+        (moderngl.Context, "disable"),
+        (moderngl.Framebuffer, "use"),
+    ):
+        timer.wrap(owner, name, state=True)
+    for owner, name in (
+        (moderngl.Framebuffer, "viewport"),
+        (moderngl.Framebuffer, "depth_mask"),
+        (moderngl.Context, "blend_func"),
+    ):
+        timer.wrap_setter(owner, name)
 
     world = World()
     demo.build_demo(world)
     options = AppOptions(size=size, vsync=False, max_frames=frames + WARMUP + 1, show_help=False)
     app = App(world, AssetFinder([paths.ASSETS]), [paths.SHADERS], options, notify=lambda m: None)
     marks: list[tuple[float, float]] = []
-    app.add_between_frames(lambda _app: marks.append((time.perf_counter(), timer.total)))
+    app.add_between_frames(
+        lambda _app: marks.append((time.perf_counter(), timer.total, timer.state_total))
+    )
     renderer = ""
 
     def note_renderer(a: App) -> None:
@@ -160,7 +197,9 @@ def _child(frames: int, size: tuple[int, int], stub_gl: bool = False) -> dict:
     cycles = list(zip(marks, marks[1:], strict=False))[WARMUP:]
     wall = [(b[0] - a[0]) * 1e3 for a, b in cycles]
     gl = [(b[1] - a[1]) * 1e3 for a, b in cycles]
-    python = [w - g for w, g in zip(wall, gl, strict=True)]
+    state = [(b[2] - a[2]) * 1e3 for a, b in cycles]
+    python = [w - g - s for w, g, s in zip(wall, gl, state, strict=True)]
+    conservative = [w - g for w, g in zip(wall, gl, strict=True)]
     phases = list(app.phases)[WARMUP:]
     names = ("input", "between", "systems", "render", "present", "swap")
     return {
@@ -171,6 +210,8 @@ def _child(frames: int, size: tuple[int, int], stub_gl: bool = False) -> dict:
         "gl_ms": statistics.median(gl),
         "python_outside_gl_ms": statistics.median(python),
         "python_outside_gl_p90_ms": sorted(python)[int(0.9 * (len(python) - 1))],
+        "gl_state_calls_ms": statistics.median(state),
+        "python_with_state_calls_ms": statistics.median(conservative),
         "phases_ms": {n: statistics.median(getattr(p, f"{n}_ms") for p in phases) for n in names},
     }
 
@@ -210,6 +251,8 @@ def main(argv: list[str] | None = None) -> int:
         "gl_ms": med("gl_ms"),
         "python_outside_gl_ms": med("python_outside_gl_ms"),
         "python_outside_gl_p90_ms": med("python_outside_gl_p90_ms"),
+        "gl_state_calls_ms": med("gl_state_calls_ms"),
+        "python_with_state_calls_ms": med("python_with_state_calls_ms"),
         "target_python_ms": TARGET_PYTHON_MS,
         "phases_ms": phases,
         "stubbed_gl_python_ms": statistics.median(r["python_outside_gl_ms"] for r in stubbed),
@@ -228,6 +271,11 @@ def main(argv: list[str] | None = None) -> int:
         f"   (target < {TARGET_PYTHON_MS:.0f} ms: {verdict})"
     )
     print(f"{'  Python outside GL, 90th pct':34}{summary['python_outside_gl_p90_ms']:10.3f}")
+    print(f"{'  GL state calls (binds, uniforms)':34}{summary['gl_state_calls_ms']:10.3f}")
+    print(
+        f"{'  Python, state calls counted in':34}{summary['python_with_state_calls_ms']:10.3f}"
+        "   (the stricter reading)"
+    )
     print(
         f"{'  same loop, GL calls stubbed out':34}{summary['stubbed_gl_python_ms']:10.3f}"
         "   (the Python's own cost, caches warm)"
