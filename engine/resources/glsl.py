@@ -15,6 +15,9 @@ from engine.resources.input_policy import InputLimits, read_checked
 
 _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*(//.*)?$')
 _INCLUDE_ANY = re.compile(r"^\s*#\s*include\b")
+# How deep includes may nest. Real shaders nest two or three deep; a chain thousands deep
+# would otherwise end in Python's RecursionError, which names no file.
+MAX_INCLUDE_DEPTH = 32
 
 # Driver log formats: Mesa "0:12(3): error: ...", NVIDIA "0(12) : error C0000: ...",
 # AMD / Intel / ANGLE "ERROR: 0:12: ...".
@@ -96,6 +99,8 @@ def _expand(
         raise ShaderError(f"{where}include cycle: {chain}", [(str(resolved), 0)])
     if resolved in seen:
         return
+    if len(stack) >= MAX_INCLUDE_DEPTH:
+        raise _too_deep([*stack, resolved], included_from)
     seen.add(resolved)
     out.files.append(resolved)
     text = _read(resolved, included_from, limits)
@@ -114,6 +119,19 @@ def _expand(
         lines.append(line)
         out.origins.append((resolved, number))
     stack.pop()
+
+
+def _too_deep(chain: list[Path], included_from: tuple[Path, int] | None) -> ShaderError:
+    """The error for an include chain past MAX_INCLUDE_DEPTH, naming where it runs."""
+    names = [str(p) for p in chain]
+    if len(names) > 8:  # the ends say where it starts and where it went wrong
+        names = [*names[:3], f"... ({len(names) - 6} more)", *names[-3:]]
+    where = f"{included_from[0]}:{included_from[1]}: " if included_from else ""
+    line = included_from or (chain[-1], 0)
+    return ShaderError(
+        f"{where}#include nested deeper than {MAX_INCLUDE_DEPTH} files: " + " -> ".join(names),
+        [(str(line[0]), line[1])],
+    )
 
 
 def _find_include(name: str, including: Path, roots: list[Path], line: int) -> Path:

@@ -129,3 +129,41 @@ def test_shader_sources_are_read_under_the_input_policy(tmp_path: Path):
     latin.write_bytes(b"#version 330 core\n// caf\xe9\n")
     with pytest.raises(ShaderError, match=r"latin\.frag:2: shader source is not UTF-8"):
         glsl.preprocess(latin, [tmp_path])
+
+
+# ---- #include depth ---------------------------------------------------------------------
+
+
+def include_chain(folder: Path, depth: int) -> Path:
+    """``m.frag`` including ``c1.glsl``, which includes ``c2.glsl``... ``depth`` files in all."""
+    for number in range(1, depth):
+        last = number == depth - 1
+        body = "float f() { return 1.0; }\n" if last else f'#include "c{number + 1}.glsl"\n'
+        write(folder / f"c{number}.glsl", body)
+    return write(folder / "m.frag", '#version 330 core\n#include "c1.glsl"\nvoid main(){}\n')
+
+
+def test_an_include_chain_as_deep_as_the_limit_is_read(tmp_path: Path):
+    main = include_chain(tmp_path, glsl.MAX_INCLUDE_DEPTH)
+    source = glsl.preprocess(main, [tmp_path])
+    assert len(source.files) == glsl.MAX_INCLUDE_DEPTH
+    assert "float f()" in source.text
+
+
+@pytest.mark.parametrize("depth", [glsl.MAX_INCLUDE_DEPTH + 1, 3000])
+def test_an_include_chain_past_the_limit_names_the_chain(tmp_path: Path, depth: int):
+    """Not Python's RecursionError naming no file: the line that goes too deep, the chain
+    from the main file to it, and every file read so far for the hot reloader to watch."""
+    main = include_chain(tmp_path, depth)
+    limit = glsl.MAX_INCLUDE_DEPTH
+    with pytest.raises(ShaderError) as caught:
+        glsl.preprocess(main, [tmp_path])
+    message = str(caught.value)
+    assert "\n" not in message
+    last = tmp_path / f"c{limit - 1}.glsl"
+    assert message.startswith(f"{last.resolve()}:1: #include nested deeper than {limit} files: ")
+    assert f"{main.resolve()} -> {(tmp_path / 'c1.glsl').resolve()}" in message
+    assert message.endswith(f"{last.resolve()} -> {(tmp_path / f'c{limit}.glsl').resolve()}")
+    assert f"... ({limit + 1 - 6} more)" in message
+    assert caught.value.locations == [(str(last.resolve()), 1)]
+    assert len(caught.value.files) == limit
