@@ -57,3 +57,15 @@ class PluginError(TarnError):
 
     The message names the plugin's distribution, its entry point and what is wrong.
     """
+
+
+class WriteError(TarnError):
+    """A file (a screenshot, a rendered still) could not be written; any old one is kept.
+
+    ``path`` is the file meant and ``reason`` what stopped it ("No space left on device").
+    """
+
+    def __init__(self, path: str | Path, reason: str) -> None:
+        self.path = Path(path)
+        self.reason = reason
+        super().__init__(f"{path}: cannot write: {reason}")

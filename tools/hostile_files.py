@@ -7,9 +7,12 @@ process) but would make a naive loader block, allocate gigabytes or raise an odd
 from __future__ import annotations
 
 import os
+import resource
 import struct
+import subprocess
 import zlib
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from PIL import Image
@@ -122,3 +125,64 @@ def sky_with(folder: Path, face: Callable[[Path], object]) -> Path:
         Image.new("RGB", (8, 8), (10, 20, 30)).save(sky / f"{name}.png")
     face(sky / "px.png")
     return sky
+
+
+# ---- places a write fails: a read-only folder, a full disk, a file-size limit ---------
+
+
+class CannotArrange(RuntimeError):
+    """This machine cannot set the case up (no root for a mount, say): skip, not fail."""
+
+
+@contextmanager
+def read_only_folder(folder: Path) -> Iterator[Path]:
+    """``folder`` (made if missing) read-only for this user while the block runs.
+
+    chmod does not stop root, so as root the folder is bind-mounted read-only over
+    itself, its files still in place.
+    """
+    folder.mkdir(parents=True, exist_ok=True)
+    if os.geteuid() != 0:
+        mode = folder.stat().st_mode
+        folder.chmod(0o555)
+        try:
+            yield folder
+        finally:
+            folder.chmod(mode)
+        return
+    _mount(["--bind", str(folder), str(folder)])
+    try:
+        _mount(["-o", "remount,bind,ro", str(folder)])
+        yield folder
+    finally:
+        subprocess.run(["umount", str(folder)], check=False, capture_output=True)
+
+
+@contextmanager
+def full_disk(folder: Path, kib: int = 64) -> Iterator[Path]:
+    """``folder`` on a file system of ``kib`` KiB (root only): a write past it is ENOSPC."""
+    folder.mkdir(parents=True, exist_ok=True)
+    if os.geteuid() != 0:
+        raise CannotArrange("a small file system needs root to mount")
+    _mount(["-t", "tmpfs", "-o", f"size={kib}k", "tmpfs", str(folder)])
+    try:
+        yield folder
+    finally:
+        subprocess.run(["umount", str(folder)], check=False, capture_output=True)
+
+
+def limit_file_size(limit: int) -> Callable[[], None]:
+    """A ``preexec_fn`` capping files the child writes at ``limit`` bytes (EFBIG past it,
+    Errno 27: what a full quota or a FAT32 stick gives). Python ignores SIGXFSZ already."""
+
+    def apply() -> None:
+        _, hard = resource.getrlimit(resource.RLIMIT_FSIZE)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, hard))
+
+    return apply
+
+
+def _mount(args: list[str]) -> None:
+    result = subprocess.run(["mount", *args], capture_output=True, text=True)
+    if result.returncode != 0:
+        raise CannotArrange(f"mount {' '.join(args)}: {result.stderr.strip()}")

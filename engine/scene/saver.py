@@ -17,15 +17,15 @@ import logging
 import os
 import re
 import stat
-import tempfile
 import tomllib
 from pathlib import Path
 from typing import Any
 
 import tomli_w
 
+from engine.atomic_write import write_atomically
 from engine.components import ModelPart, ModelRoot, Name, Prefab
-from engine.errors import SceneError
+from engine.errors import SceneError, WriteError
 from engine.fields import Program
 from engine.scene.document import SCENE_VERSION, ComponentValues, EntityDef, Resources, Scene
 from engine.scene.errors import Problem, SceneLoadError, SceneSaveError
@@ -262,25 +262,9 @@ def save_scene(scene: Scene, path: str | Path) -> Path:
     check_saveable(scene, text, path)
     _check_target(path)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    except OSError as exc:
-        raise SceneError(f"{path}: cannot save the scene: {exc.strerror or exc}") from None
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            stream.write(text)
-            stream.flush()
-            os.fsync(stream.fileno())  # the data is on disk before the name points at it
-        # mkstemp makes the file owner-only; a scene is meant to be shared, so keep the
-        # old file's mode, or give a new one the usual umask-based mode.
-        os.chmod(temporary, _mode_for(path))
-        os.replace(temporary, path)
-    except BaseException as exc:
-        Path(temporary).unlink(missing_ok=True)
-        if isinstance(exc, OSError):
-            raise SceneError(f"{path}: cannot save the scene: {exc.strerror or exc}") from None
-        raise
-    _fsync_folder(path.parent)  # the rename itself survives a crash
+        write_atomically(path, lambda stream: stream.write(text.encode("utf-8")))
+    except WriteError as exc:
+        raise SceneError(f"{path}: cannot save the scene: {exc.reason}") from None
     return path
 
 
@@ -304,28 +288,6 @@ def _check_target(path: Path) -> None:
     }
     kind = next((words for test, words in kinds.items() if test(mode)), "not a regular file")
     raise SceneError(f"{path}: not saved: it is {kind}, and only a regular file is replaced")
-
-
-def _fsync_folder(folder: Path) -> None:
-    try:
-        handle = os.open(folder, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(handle)
-    except OSError:  # some file systems cannot sync a folder; the rename still happened
-        pass
-    finally:
-        os.close(handle)
-
-
-def _mode_for(path: Path) -> int:
-    try:
-        return path.stat().st_mode & 0o7777
-    except FileNotFoundError:
-        umask = os.umask(0)
-        os.umask(umask)
-        return 0o666 & ~umask
 
 
 def _without_defaults(schema: Schema, key: str, values: dict[str, Any]) -> dict[str, Any]:
