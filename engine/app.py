@@ -421,7 +421,8 @@ class App:
         target.resolve()  # screen and screenshot both show the resolved picture
         if self._screenshot:
             self._screenshot = False
-            self._save_screenshot(target)
+            # contained: a full disk or a read-only folder is a banner line, not the end
+            self.contain("screenshot", functools.partial(self._save_screenshot, target))
         after_render = time.perf_counter()
         handles.presenter.present(target.colour, self.ctx.screen, target.size)
         after_present = time.perf_counter()

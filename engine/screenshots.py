@@ -1,4 +1,8 @@
-"""Where screenshots go: timestamped PNGs that never overwrite one another."""
+"""Where screenshots go: timestamped PNGs that never overwrite one another.
+
+Each is written atomically (:mod:`engine.atomic_write`): a full disk or an unwritable
+folder is a :class:`~engine.errors.WriteError` naming the file, and leaves no cut-off PNG.
+"""
 
 from __future__ import annotations
 
@@ -6,6 +10,9 @@ from datetime import datetime
 from pathlib import Path
 
 from PIL import Image
+
+from engine.atomic_write import save_image
+from engine.errors import WriteError
 
 
 def screenshot_path(folder: Path, when: datetime) -> Path:
@@ -20,7 +27,17 @@ def screenshot_path(folder: Path, when: datetime) -> Path:
 
 
 def save_screenshot(image: Image.Image, folder: Path, when: datetime | None = None) -> Path:
-    folder.mkdir(parents=True, exist_ok=True)
+    """Write ``image`` as the next free name in ``folder``; raises WriteError naming it.
+
+    The error names the absolute path: the player did not choose the folder, so a
+    relative name would not say where to look.
+    """
+    folder = folder.absolute()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise WriteError(folder, "a file has that name, not a folder") from None
+    except OSError as exc:  # a read-only parent
+        raise WriteError(folder, exc.strerror or str(exc)) from None
     path = screenshot_path(folder, when or datetime.now())
-    image.save(path)
-    return path
+    return save_image(image, path)

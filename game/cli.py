@@ -11,7 +11,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import FrameType
 
-from engine.errors import TarnError
+from engine.atomic_write import save_image
+from engine.errors import TarnError, WriteError
 from engine.render.debug_views import DEBUG_VIEWS
 from game import demo, paths, play
 from game.still import StillOptions, render_still
@@ -330,10 +331,11 @@ def run_render(args: argparse.Namespace) -> int:
         debug_view=args.debug_view,
     )
     image = render_still(options)
-    try:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        image.save(args.out)
-    except (ValueError, OSError) as exc:  # an unknown suffix, a folder we cannot write
+    try:  # atomically: a failed write keeps any old file at --out whole
+        save_image(image, args.out)
+    except WriteError as exc:  # an unknown suffix, a full disk, a folder we cannot write
+        raise TarnError(f"--out {args.out}: cannot write the image ({exc.reason})") from None
+    except ValueError as exc:  # Pillow refusing the image for that format
         raise TarnError(f"--out {args.out}: cannot write the image ({exc})") from None
     print(f"wrote {args.out} ({options.size[0]}x{options.size[1]})")
     return 0

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from engine.app import App, AppOptions
+from engine.atomic_write import save_image
 from engine.live_reload import HotReloadStep, SceneReloadStep
 from engine.plugins import Plugins, discover_plugins
 from engine.scene import Scene
@@ -104,6 +105,8 @@ def render_fallback(options: PlayOptions, reason: str, plugins: Plugins | None =
         ),
         plugins=plugins,
     )
-    image.save(options.still_path)
-    say(f"wrote {options.still_path.resolve()} ({image.width}x{image.height})")
+    # Atomically, as render --out: a failure is a WriteError naming the whole path (the
+    # player did not choose this file, so say where it is) and keeps any old still whole.
+    written = save_image(image, options.still_path.absolute())
+    say(f"wrote {written.resolve()} ({image.width}x{image.height})")
     return 0
