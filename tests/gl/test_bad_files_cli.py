@@ -66,6 +66,15 @@ def symlinked_include(shaders: Path) -> None:
     include_in_terrain("include/link.glsl")(shaders)
 
 
+def deep_include_chain(shaders: Path) -> None:
+    """terrain.frag -> include/d1.glsl -> ... -> include/d3000.glsl: once Python's
+    RecursionError naming no file."""
+    for number in range(1, 3000):
+        (shaders / "include" / f"d{number}.glsl").write_text(f'#include "d{number + 1}.glsl"\n')
+    (shaders / "include" / "d3000.glsl").write_text("// the end\n")
+    include_in_terrain("include/d1.glsl")(shaders)
+
+
 def replace_sky_shader(make: Callable[[Path], object]) -> Callable[[Path], None]:
     def edit(shaders: Path) -> None:
         (shaders / "skybox.frag").unlink()
@@ -183,6 +192,10 @@ CASES: dict[str, Case] = {
     "include-symlink-out": (
         shaders_case(symlinked_include, "terrain.frag"),
         r"terrain\.frag:\d+: .*link\.glsl.*outside the shader roots",
+    ),
+    "include-3000-deep": (
+        shaders_case(deep_include_chain, "terrain.frag"),
+        r"d31\.glsl:1: #include nested deeper than 32 files: .*terrain\.frag -> ",
     ),
     "shader-fifo": (
         shaders_case(replace_sky_shader(fifo), "skybox.frag"),
