@@ -64,7 +64,8 @@ class Plugins:
 
     @property
     def broken_plugins(self) -> list[str]:
-        return sorted({entry.plugin for entry in self.broken})
+        """Plugins set aside whole; one whose entry only lost a name clash is not."""
+        return sorted({entry.plugin for entry in self.broken if not entry.shadowed})
 
 
 def discover_plugins(warn: bool = True) -> Plugins:
@@ -77,7 +78,8 @@ def discover_plugins(warn: bool = True) -> Plugins:
     components, component_owners, broken_components = discover_components()
     systems, system_owners, broken_systems = find_systems()
     broken = [*broken, *broken_components, *broken_systems]
-    bad = {entry.plugin: entry for entry in reversed(broken)}  # the first reason of each
+    # The first reason of each broken plugin; a name clash sets only its own entry aside.
+    bad = {entry.plugin: entry for entry in reversed(broken) if not entry.shadowed}
 
     def withheld(group: str, kept: dict, owners: dict[str, str]) -> None:
         for name in [n for n in kept if owners.get(n) in bad]:
@@ -94,11 +96,8 @@ def discover_plugins(warn: bool = True) -> Plugins:
     plugins = Plugins(
         passes=passes,
         systems=systems,
-        schema=BUILTIN.with_components(
-            components,
-            {e.name: e.message() for e in broken if e.group == "tarn.components"},
-        ),
-        unusable_passes={e.name: e.message() for e in broken if e.group == "tarn.render_passes"},
+        schema=BUILTIN.with_components(components, _unusable(broken, "tarn.components")),
+        unusable_passes=_unusable(broken, "tarn.render_passes"),
         broken=broken,
     )
     if warn:
@@ -106,4 +105,12 @@ def discover_plugins(warn: bool = True) -> Plugins:
             entries = [e for e in broken if e.plugin == plugin and e.cause]
             said = "; ".join(e.message() for e in entries)
             log.warning("%s; scenes that use plugin %s will not load", said, plugin)
+        for entry in broken:
+            if entry.shadowed:  # one line naming both: the plugin's entry and the owner
+                log.warning("%s", entry.message())
     return plugins
+
+
+def _unusable(broken: list[BrokenEntry], group: str) -> dict[str, str]:
+    """Names of ``group`` a scene cannot use, and why; a shadowed name is the owner's."""
+    return {e.name: e.message() for e in broken if e.group == group and not e.shadowed}

@@ -50,7 +50,11 @@ def discover_passes() -> dict[str, type[RenderPass]]:
     """
     found, _owners, broken = find_passes()
     for entry in broken:
-        log.warning("%s; scenes that use the pass %r will not load", entry.message(), entry.name)
+        if entry.shadowed:  # the name is the engine's pass (or an earlier plugin's)
+            log.warning("%s", entry.message())
+        else:
+            message, name = entry.message(), entry.name
+            log.warning("%s; scenes that use the pass %r will not load", message, name)
     return found
 
 

@@ -15,7 +15,6 @@ from importlib.metadata import EntryPoint
 from typing import Any
 
 from engine.entries import BrokenEntry, load_group
-from engine.errors import PluginError
 from engine.scene.schema import BUILTIN, ENTITY_KEYS, ComponentSpec, Schema, component_spec
 
 log = logging.getLogger(__name__)
@@ -24,8 +23,6 @@ COMPONENT_GROUP = "tarn.components"
 
 
 def _component(ep: EntryPoint, cls: Any) -> ComponentSpec:
-    if ep.name in BUILTIN.components or ep.name in ENTITY_KEYS:
-        raise PluginError(f"{ep.name!r} is a built-in table; give the entry point another name")
     # A __post_init__ is where a dataclass checks its fields against each other: the
     # loader builds such a component once, so its complaint names the entity.
     return component_spec(ep.name, cls, built_check=hasattr(cls, "__post_init__"))
@@ -33,12 +30,17 @@ def _component(ep: EntryPoint, cls: Any) -> ComponentSpec:
 
 def discover_components() -> tuple[dict[str, ComponentSpec], dict[str, str], list[BrokenEntry]]:
     """Every usable plugin component by table name, its plugin, and the broken entries."""
-    return load_group(COMPONENT_GROUP, _component)
+    # A built-in table's name (or an entity key) is the engine's: such an entry is set aside.
+    return load_group(COMPONENT_GROUP, _component, reserved={*BUILTIN.components, *ENTITY_KEYS})
 
 
 def discover_schema() -> Schema:
     """The built-in components plus the installed plugins' (each broken one logged once)."""
     found, _owners, broken = discover_components()
     for entry in broken:
-        log.warning("%s; scenes that use %r will not load", entry.message(), entry.name)
-    return BUILTIN.with_components(found, {entry.name: entry.message() for entry in broken})
+        if entry.shadowed:  # the table stays the built-in (or an earlier plugin's) one
+            log.warning("%s", entry.message())
+        else:
+            log.warning("%s; scenes that use %r will not load", entry.message(), entry.name)
+    unusable = {entry.name: entry.message() for entry in broken if not entry.shadowed}
+    return BUILTIN.with_components(found, unusable)

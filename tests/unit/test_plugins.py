@@ -23,7 +23,7 @@ from engine.plugins import Plugins, discover_plugins
 from engine.scene import SceneLoadError
 from engine.scene.runtime import pass_order, warn_undrawn
 from engine.systems import order_systems
-from tests.conftest import ASSETS, SHADERS
+from tests.conftest import ASSETS, REPO, SHADERS
 from tests.support.plugin_site import write_dist_info
 
 COMPONENTS = '''
@@ -89,8 +89,15 @@ def site(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Path]:
             del sys.modules[name]
 
 
-def make_plugin(site: Path, broken: str | None = None, bad_entry: bool = False) -> Plugin:
-    """Write a plugin package into ``site``; ``broken`` names a module that raises."""
+def make_plugin(
+    site: Path,
+    broken: str | None = None,
+    bad_entry: bool = False,
+    breaks: str = "raise RuntimeError('the plugin author broke this module')",
+    extra: dict[str, dict[str, str]] | None = None,
+) -> Plugin:
+    """Write a plugin package into ``site``; ``broken`` names a module that starts with
+    ``breaks``; ``extra`` adds entry points (group -> name -> attribute of its package)."""
     tag = uuid.uuid4().hex[:8]
     plugin = Plugin(
         f"tarn-test-{tag}", f"tarn_test_{tag}", f"beacon_{tag}", f"beacons_{tag}", f"blink_{tag}"
@@ -105,18 +112,17 @@ def make_plugin(site: Path, broken: str | None = None, bad_entry: bool = False) 
     }
     for module, text in sources.items():
         if module == broken:
-            text = "raise RuntimeError('the plugin author broke this module')\n" + text
+            text = breaks + "\n" + text
         (package / f"{module}.py").write_text(textwrap.dedent(text))
     component = f"{plugin.package}.components:{'Beakon' if bad_entry else 'Beacon'}"
-    write_dist_info(
-        site,
-        plugin.name,
-        {
-            "tarn.components": {plugin.table: component},
-            "tarn.systems": {plugin.system: f"{plugin.package}.systems:Blink"},
-            "tarn.render_passes": {plugin.pass_name: f"{plugin.package}.passes:BeaconPass"},
-        },
-    )
+    groups = {
+        "tarn.components": {plugin.table: component},
+        "tarn.systems": {plugin.system: f"{plugin.package}.systems:Blink"},
+        "tarn.render_passes": {plugin.pass_name: f"{plugin.package}.passes:BeaconPass"},
+    }
+    for group, entries in (extra or {}).items():
+        groups[group].update({k: f"{plugin.package}.{v}" for k, v in entries.items()})
+    write_dist_info(site, plugin.name, groups)
     return plugin
 
 
@@ -250,3 +256,88 @@ water = {{}}
     lit = [line for line in lines if "'lit'" in line]
     assert len(lit) == 1 and "entity ('globe')" in lit[0]
     assert len(lines) == 2
+
+
+# ---- isolation: a name clash, an exit at import -------------------------------------------
+
+SKY = """
+from engine.render.pass_base import RenderPass
+
+
+class MySky(RenderPass):
+    name = "skybox"
+
+    def render(self, frame):
+        raise RuntimeError("never drawn: the engine's skybox is kept")
+"""
+
+
+def test_a_plugin_cannot_take_a_built_in_name(site: Path, caplog: pytest.LogCaptureFixture):
+    """Its entries come first on the path, as an installed plugin's may: the engine's
+    skybox pass, transform table and water_flow system are kept all the same, each clash
+    is one warning naming the plugin and the engine, and the plugin's own entries work."""
+    from engine.render.passes.skybox import SkyboxPass
+    from engine.systems import WaterFlowSystem
+
+    tag = uuid.uuid4().hex[:8]
+    (site / f"tarn_test_sky_{tag}.py").write_text(textwrap.dedent(SKY))
+    plugin = make_plugin(
+        site,
+        extra={
+            "tarn.render_passes": {"skybox": "passes:BeaconPass"},
+            "tarn.components": {"transform": "components:Beacon"},
+            "tarn.systems": {"water_flow": "systems:Blink"},
+        },
+    )
+    with caplog.at_level(logging.WARNING):
+        plugins = discover_plugins()
+    assert plugins.passes["skybox"] is SkyboxPass
+    assert plugins.systems["water_flow"] is WaterFlowSystem
+    assert plugins.schema["transform"].cls.__module__ == "engine.components"
+    assert plugin.pass_name in plugins.passes and plugin.table in plugins.schema
+    assert plugin.system in plugins.systems
+    assert plugins.broken_plugins == [] and plugins.unusable_passes == {}
+    said = [r.getMessage() for r in caplog.records if plugin.name in r.getMessage()]
+    assert len(said) == 3, said
+    for name in ("skybox", "transform", "water_flow"):
+        line = next(line for line in said if f"registers {name!r}" in line)
+        assert "which tarn-engine already registers: the engine's own is kept" in line
+    scene = plugins.loader([ASSETS], [SHADERS]).load(REPO / "game" / "levels" / "demo.toml")
+    assert "skybox" in scene.passes
+
+
+def test_two_plugins_with_one_name_keep_the_first_and_both_plugins(site: Path, caplog):
+    """The plugin whose name sorts first keeps the name, whatever order they are found
+    in; the other keeps the rest of its entries."""
+    one = make_plugin(site)
+    other = make_plugin(site, extra={"tarn.systems": {one.system: "systems:Blink"}})
+    # ``other`` registers ``one``'s system name too: the one named first keeps it
+    first, second = sorted([one, other], key=lambda p: p.name)
+    first_system = one.system
+    with caplog.at_level(logging.WARNING):
+        plugins = discover_plugins()
+    assert plugins.systems[first_system].__module__ == f"{first.package}.systems"
+    assert second.pass_name in plugins.passes and second.system in plugins.systems
+    said = [r.getMessage() for r in caplog.records if second.name in r.getMessage()]
+    assert len(said) == 1 and f"which {first.name} already registers" in said[0], said
+
+
+@pytest.mark.parametrize(
+    ("breaks", "reason"),
+    [
+        ("import sys\nsys.exit(0)", "its import called sys.exit(0)"),
+        ("raise SystemExit", "its import called sys.exit()"),
+        ("raise KeyboardInterrupt", "its import raised KeyboardInterrupt"),
+    ],
+    ids=["sys.exit(0)", "SystemExit", "KeyboardInterrupt"],
+)
+def test_a_plugin_that_exits_at_import_is_a_broken_plugin(
+    site: Path, caplog: pytest.LogCaptureFixture, breaks: str, reason: str
+):
+    plugin = make_plugin(site, broken="passes", breaks=breaks)
+    with caplog.at_level(logging.WARNING):
+        plugins = discover_plugins()
+    assert plugins.broken_plugins == [plugin.name]
+    said = [r.getMessage() for r in caplog.records if plugin.name in r.getMessage()]
+    assert len(said) == 1 and f"failed to load: PluginBailed: {reason}" in said[0], said
+    assert "skybox" in plugins.passes and plugin.system not in plugins.systems
