@@ -101,6 +101,9 @@ def render_still(
             pipeline.only([*options.passes, *extra, *(overlays if options.overlays else [])])
         if options.edit is not None:
             options.edit(world)
+        # A still without a plugin's pass would be a wrong picture: that is an error
+        # naming the pass and its plugin, where a window switches the pass off and plays on.
+        pipeline.contain_failures = False
         renderer = Renderer(ctx, resources, pipeline)
         renderer.debug_view = options.debug_view
         clock = SceneClock(time=options.time)

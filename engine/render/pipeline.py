@@ -9,11 +9,12 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from importlib.metadata import EntryPoint
 from itertools import groupby
-from typing import Any
+from typing import Any, TypeVar
 
 import moderngl
 
-from engine.entries import BrokenEntry, load_group
+from engine.components import Name, ReloadErrors
+from engine.entries import BrokenEntry, entry_owner, load_group
 from engine.errors import PipelineError, TarnError
 from engine.ordering import find_cycle, topological
 from engine.render.binding import DrawCall
@@ -25,8 +26,10 @@ from engine.render.prepared import PreparedPass
 from engine.resources.manager import ResourceManager
 
 log = logging.getLogger(__name__)
+R = TypeVar("R")
 
 ENTRY_POINT_GROUP = "tarn.render_passes"
+BANNER_ENTITY = "render-pass-errors"  # the Name of the entity whose banner lines say why
 
 
 def _pass_class(ep: EntryPoint, cls: Any) -> type[RenderPass]:
@@ -143,6 +146,11 @@ class Pipeline:
         self.passes = [by_name[name] for name in order]
         self.timings: dict[str, PassTiming] = {p.name: PassTiming() for p in passes}
         self.counters = FrameCounters()  # what the last frame drawn through it submitted
+        # A plugin's pass that raised while drawing: switched off, and why (its banner line)
+        self.failed: dict[str, str] = {}
+        # False (a still): such a failure is a PipelineError naming the pass and plugin
+        self.contain_failures = True
+        self._by_name = by_name
         self.measure_gpu = False
         self._query_pool: list[GpuTimer] = []
         self._issued: list[tuple[str, GpuTimer]] = []
@@ -206,10 +214,10 @@ class Pipeline:
         made may leak, and the caller keeps drawing with whatever it had.
         """
         self._ctx = ctx
-        current = ""
+        current: RenderPass | None = None
         try:
             for render_pass in self.passes:
-                current = render_pass.name
+                current = render_pass
                 render_pass.setup(ctx, resources)
         except PipelineError:
             self.release()
@@ -219,11 +227,14 @@ class Pipeline:
             raise PipelineError(str(exc)) from exc
         except Exception as exc:
             self.release()
-            first = str(exc).splitlines()[0] if str(exc) else ""
-            raise PipelineError(
-                f"render pass {current!r} failed to set up: {type(exc).__name__}"
-                + (f": {first}" if first else "")
-            ) from exc
+            assert current is not None
+            if _is_engine_pass(type(current)):
+                first = str(exc).splitlines()[0] if str(exc) else ""
+                raise PipelineError(
+                    f"render pass {current.name!r} failed to set up: {type(exc).__name__}"
+                    + (f": {first}" if first else "")
+                ) from exc
+            raise PipelineError(_failure(current, "failed to set up", exc)) from exc
 
     def render(
         self,
@@ -267,16 +278,11 @@ class Pipeline:
         prepared: dict[str, dict[Phase, list[DrawCall]]] = {}
         for render_pass in active:
             start = time.perf_counter()
-            render_pass.prepare(frame)
-            if isinstance(render_pass, PreparedPass):
-                by_phase = prepared[render_pass.name] = {}
-                for call in render_pass.take_prepared(frame):
-                    phase = call.phase or render_pass.phase
-                    if phases is None or phase in phases:
-                        by_phase.setdefault(phase, []).append(call)
-                    else:
-                        call.forget()  # not this view's business
+            calls = self._contained(frame, render_pass.name, _preparer(render_pass, phases))
+            if calls is not None:
+                prepared[render_pass.name] = calls
             cpu[render_pass.name] += time.perf_counter() - start
+        active = [p for p in active if p.enabled]  # less any that just failed
         drawing = {p.phase for p in active if p.name not in prepared}
         drawing.update(phase for by_phase in prepared.values() for phase in by_phase)
         try:
@@ -300,6 +306,7 @@ class Pipeline:
             if frame.gl_state is not None:
                 frame.gl_state.restore_default()  # code after the frame expects plain GL
         if timed:
+            self._forget_recovered(frame, cpu)
             for render_pass in self.passes:
                 timing = self.timings[render_pass.name]
                 timing.cpu_ms = cpu.get(render_pass.name, 0.0) * 1000.0
@@ -362,10 +369,53 @@ class Pipeline:
             query = self._query_pool[index]
             self._issued.append((name, query))
             with query:
-                draw(frame)
+                self._contained(frame, name, draw)
         else:
-            draw(frame)
+            self._contained(frame, name, draw)
         cpu[name] = cpu.get(name, 0.0) + time.perf_counter() - start
+
+    def _contained(self, frame: Frame, name: str, work: Callable[[Frame], R]) -> R | None:
+        """Run a pass's ``work``; a plugin's pass that raises is switched off, not the frame.
+
+        The engine's own passes raise as before (their errors are the engine's to handle);
+        a pass from anywhere else is code the engine cannot vouch for, so its failure is a
+        log line and a banner line naming it and its plugin, and the rest of the frame is
+        drawn. A pass switched off earlier in this frame does no more of it.
+        """
+        render_pass = self._by_name.get(name)
+        if render_pass is None or _is_engine_pass(type(render_pass)):
+            return work(frame)
+        if not render_pass.enabled:
+            return None
+        try:
+            return work(frame)
+        except Exception as exc:
+            if not self.contain_failures:
+                raise PipelineError(_failure(render_pass, "failed", exc)) from exc
+            self._switch_off(frame, render_pass, exc)
+            return None
+
+    def _switch_off(self, frame: Frame, render_pass: RenderPass, exc: Exception) -> None:
+        render_pass.enabled = False  # its number key tries it again
+        message = _failure(render_pass, "failed and is switched off", exc)
+        self.failed[render_pass.name] = message
+        log.error("%s", message)
+        log.debug("render pass %r", render_pass.name, exc_info=exc)
+        # It may have bound its own target or state: back to this frame's for the rest.
+        frame.target.use()
+        frame.target.viewport = (0, 0, *frame.viewport)
+        if frame.gl_state is not None:
+            frame.gl_state.forget()
+        _show_failures(frame, self.failed)
+
+    def _forget_recovered(self, frame: Frame, cpu: Mapping[str, float]) -> None:
+        """A failed pass switched on again (its number key) that drew cleanly works again."""
+        recovered = [n for n in self.failed if n in cpu and self._by_name[n].enabled]
+        for name in recovered:
+            del self.failed[name]
+            log.info("render pass %r works again", name)
+        if recovered:
+            _show_failures(frame, self.failed)
 
     def collect_gpu_timings(self) -> None:
         """Read the time queries issued by the last frame into :attr:`timings`."""
@@ -385,6 +435,61 @@ class Pipeline:
         for query in self._query_pool:
             query.release()
         self._query_pool.clear()
+
+
+def _is_engine_pass(cls: type[RenderPass]) -> bool:
+    return cls.__module__ == "engine" or cls.__module__.startswith("engine.")
+
+
+def _origin(cls: type[RenderPass]) -> str:
+    """Where a pass comes from, for a person: its plugin, else its module."""
+    plugin = entry_owner(ENTRY_POINT_GROUP, cls.name, cls)
+    return f"plugin {plugin}" if plugin else f"module {cls.__module__}"
+
+
+def _failure(render_pass: RenderPass, what: str, exc: BaseException) -> str:
+    """``render pass 'x' (plugin P) <what>: KindOfError: its first line``."""
+    first = str(exc).splitlines()[0] if str(exc) else ""
+    origin = _origin(type(render_pass))
+    return f"render pass {render_pass.name!r} ({origin}) {what}: {type(exc).__name__}" + (
+        f": {first}" if first else ""
+    )
+
+
+def _show_failures(frame: Frame, failed: Mapping[str, str]) -> None:
+    """Put the switched-off passes on the window's red banner (an entity of their own)."""
+    banner = next(
+        (e for _, (n, e) in frame.world.query(Name, ReloadErrors) if n.value == BANNER_ENTITY),
+        None,
+    )
+    if banner is None:
+        if not failed:
+            return
+        banner = ReloadErrors()
+        frame.world.create_entity(Name(BANNER_ENTITY), banner)
+    banner.messages = list(failed.values())
+    banner.revision += 1
+
+
+def _preparer(
+    render_pass: RenderPass, phases: frozenset[Phase] | None
+) -> Callable[[Frame], dict[Phase, list[DrawCall]] | None]:
+    """A pass's prepare, and a prepared pass's draws sorted by the phase each joins."""
+
+    def prepare(frame: Frame) -> dict[Phase, list[DrawCall]] | None:
+        render_pass.prepare(frame)
+        if not isinstance(render_pass, PreparedPass):
+            return None
+        by_phase: dict[Phase, list[DrawCall]] = {}
+        for call in render_pass.take_prepared(frame):
+            phase = call.phase or render_pass.phase
+            if phases is None or phase in phases:
+                by_phase.setdefault(phase, []).append(call)
+            else:
+                call.forget()  # not this view's business
+        return by_phase
+
+    return prepare
 
 
 def _submitter(calls: list[DrawCall]) -> Callable[[Frame], None]:

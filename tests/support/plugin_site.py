@@ -9,7 +9,9 @@ child's ``PYTHONPATH``), so what they install wins over anything installed for r
 from __future__ import annotations
 
 import shutil
+import textwrap
 import tomllib
+import uuid
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -49,3 +51,44 @@ def install_example(example: Path, site: Path) -> Path:
     shutil.copytree(example / package, target, ignore=shutil.ignore_patterns("__pycache__"))
     write_dist_info(site, name, entry_points)
     return target
+
+
+# ---- a plugin whose pass raises on every frame -------------------------------------------
+
+EXPLODING_PASS = """
+from engine.render.pass_base import RenderPass
+
+
+class Boom(RenderPass):
+    name = "{name}"
+
+    def render(self, frame):
+        raise RuntimeError("pass exploded")
+"""
+EXPLODING_SCENE = """
+[scene]
+name = "boom"
+passes = ["skybox", "{name}"]
+
+[[entities]]
+name = "camera"
+camera = {{ position = [0.0, 0.0, 6.0] }}
+
+[[entities]]
+name = "sky"
+skybox = {{ cubemap = "cubemaps/sky" }}
+"""
+
+
+def exploding_pass_plugin(folder: Path, prefix: str = "") -> tuple[str, str, Path]:
+    """A plugin with one pass that raises; returns its name, its pass and a scene using it."""
+    tag = uuid.uuid4().hex[:8]
+    plugin, package, name = f"tarn-boom-{tag}", f"tarn_boom_{tag}", f"boom_{tag}"
+    (folder / package).mkdir(parents=True)
+    (folder / package / "__init__.py").write_text("")
+    source = prefix + textwrap.dedent(EXPLODING_PASS.format(name=name))
+    (folder / package / "passes.py").write_text(source)
+    write_dist_info(folder, plugin, {"tarn.render_passes": {name: f"{package}.passes:Boom"}})
+    scene = folder / "boom.toml"
+    scene.write_text(EXPLODING_SCENE.format(name=name))
+    return plugin, name, scene
