@@ -23,7 +23,7 @@ from engine.errors import WriteError
 _CREATE = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
 
 
-def write_atomically(path: str | Path, write: Callable[[BinaryIO], None]) -> Path:
+def write_atomically(path: str | Path, write: Callable[[BinaryIO], object]) -> Path:
     """Have ``write`` fill a temporary file, then rename it over ``path``.
 
     An ``OSError`` anywhere becomes :class:`WriteError` naming ``path`` and the reason;

@@ -278,9 +278,9 @@ class Pipeline:
         prepared: dict[str, dict[Phase, list[DrawCall]]] = {}
         for render_pass in active:
             start = time.perf_counter()
-            calls = self._contained(frame, render_pass.name, _preparer(render_pass, phases))
-            if calls is not None:
-                prepared[render_pass.name] = calls
+            made = self._contained(frame, render_pass.name, _preparer(render_pass, phases))
+            if made is not None:
+                prepared[render_pass.name] = made
             cpu[render_pass.name] += time.perf_counter() - start
         active = [p for p in active if p.enabled]  # less any that just failed
         drawing = {p.phase for p in active if p.name not in prepared}
