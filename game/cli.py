@@ -15,6 +15,7 @@ from engine.atomic_write import save_image
 from engine.errors import TarnError, WriteError
 from engine.render.debug_views import DEBUG_VIEWS
 from game import demo, paths, play
+from game.signals import stop_at_once_on_signals
 from game.still import StillOptions, render_still
 
 log = logging.getLogger("game")
@@ -349,18 +350,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run a command; the exit status is 0, 1 (an error), 2 (usage), 130 or 143 (signals).
 
     SIGTERM unwinds like Ctrl-C, so GL objects and the window are released either way; a
-    running window turns both into a clean quit after the frame (see ``App.run``).
+    running window turns both into a clean quit after the frame (see ``App.run``). Ctrl-C
+    raises KeyboardInterrupt here whatever handler ``python -m game`` set for start-up.
     """
     previous = _install(signal.SIGTERM, _terminate)
+    previous_int = _install(signal.SIGINT, signal.default_int_handler)
     try:
         return _main(argv)
     except KeyboardInterrupt:
+        stop_at_once_on_signals()  # everything is released: a second Ctrl-C stops now
         print("interrupted (SIGINT): stopped cleanly", file=sys.stderr)
         return EXIT_SIGINT
     except Terminated:
+        stop_at_once_on_signals()
         print("terminated (SIGTERM): stopped cleanly", file=sys.stderr)
         return EXIT_SIGTERM
     finally:
+        _install(signal.SIGINT, previous_int)
         _install(signal.SIGTERM, previous)
 
 

@@ -63,3 +63,80 @@ def test_a_signal_stops_a_headless_render_cleanly(tmp_path: Path, signum: signal
     word = "interrupted" if signum == signal.SIGINT else "terminated"
     assert f"{word} ({signum.name}): stopped cleanly" in stderr
     assert not out.exists()
+
+
+# ---- signals at start-up and twice in a row ---------------------------------------------
+
+
+def caught_signals(pid: int) -> int:
+    """The mask of signals the process has handlers for (``SigCgt`` in /proc)."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("SigCgt:"):
+            return int(line.split()[1], 16)
+    return 0
+
+
+def start_render(out: Path, *extra: str) -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        [sys.executable, "-m", "game", *extra, "render", "--out", str(out), "--size", "64x36"],
+        cwd=REPO,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def finish(process: subprocess.Popen[str]) -> tuple[str, str]:
+    try:
+        return process.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        pytest.fail("the game did not stop")
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_during_the_start_up_imports_stops_at_once(tmp_path: Path, signum):
+    """Sent the moment ``python -m game`` has its handlers, while numpy, moderngl and
+    pyglet are still importing: one line and 130 / 143, not a KeyboardInterrupt
+    traceback (or, for SIGTERM, a silent death by the signal)."""
+    out = tmp_path / "shot.png"
+    process = start_render(out)
+    deadline = time.monotonic() + 20
+    while not caught_signals(process.pid) & (1 << (signal.SIGTERM - 1)):
+        assert process.poll() is None and time.monotonic() < deadline, "no handler installed"
+        time.sleep(0.001)
+    process.send_signal(signum)
+    stdout, stderr = finish(process)
+    word = "interrupted" if signum == signal.SIGINT else "terminated"
+    assert process.returncode == EXITS[signum], stderr
+    assert stderr == f"{word} ({signum.name}): stopped at once\n"
+    assert stdout == "" and not out.exists()
+
+
+def test_a_double_ctrl_c_during_a_render_exits_130_cleanly(tmp_path: Path):
+    out = tmp_path / "shot.png"
+    process = start_render(out, "-v")
+    assert process.stderr is not None
+    seen: list[str] = []
+    for line in process.stderr:  # the scene is loaded: main's own handling is in place
+        seen.append(line)
+        if "loaded scene" in line:
+            break
+    process.send_signal(signal.SIGINT)
+    time.sleep(0.01)
+    process.send_signal(signal.SIGINT)
+    _, rest = finish(process)
+    stderr = "".join(seen) + rest
+    assert process.returncode == 130, stderr  # not killed by the signal (-2)
+    assert "Traceback" not in stderr
+    assert "interrupted (SIGINT): stopped" in stderr
+
+
+def test_a_double_ctrl_c_in_a_window_exits_130_cleanly(launch):
+    game = launch(*play_args())
+    game.camera()
+    game.process.send_signal(signal.SIGINT)
+    time.sleep(0.01)
+    game.process.send_signal(signal.SIGINT)
+    assert game.wait_exit() == 130, game.output()
+    assert not [line for line in game.lines if "Traceback" in line], game.output()
