@@ -147,8 +147,8 @@ class Ground:
             # identity tells; comparing a few fields beats formatting a key every frame.
             key = (mesh.source, dict(mesh.params), transform.matrix())
             cached = self._cache.get(entity)
-            if cached is None or not _same(cached[0], key):
-                cached = (key, self._surface(mesh, transform))
+            if cached is None or not _same(cached[0], key) or self._reloaded(cached):
+                cached = self._build(mesh, transform, key)
                 self._cache[entity] = cached
             if cached[1] is not None:
                 surfaces.append(cached[1])
@@ -156,7 +156,22 @@ class Ground:
             del self._cache[entity]
         self.surfaces = surfaces
 
-    def _surface(self, mesh: Mesh, transform: Transform) -> TerrainSurface | None:
+    def _reloaded(self, cached: tuple[tuple[Any, ...], TerrainSurface | None]) -> bool:
+        """Whether the heights a surface was built from were reloaded (a heightmap saved
+        while playing): a dict look-up a frame; one that no longer loads keeps the ground."""
+        key, surface = cached
+        if surface is None:
+            return False
+        try:
+            return self.heightmaps(str(key[0])) is not key[3]
+        except TarnError:
+            return False
+
+    def _build(
+        self, mesh: Mesh, transform: Transform, key: tuple[Any, ...]
+    ) -> tuple[tuple[Any, ...], TerrainSurface | None]:
+        """The cache entry for a terrain: its key, with the heights it was built from
+        appended, and its surface."""
         source = str(mesh.source)
         try:
             heights = self.heightmaps(source)
@@ -164,7 +179,13 @@ class Ground:
             if source not in self._reported:
                 self._reported.add(source)
                 log.warning("no ground for the camera from %s: %s", source, exc)
-            return None
+            return (*key, None), None
+        return (*key, heights), self._surface(mesh, transform, heights)
+
+    def _surface(
+        self, mesh: Mesh, transform: Transform, heights: np.ndarray
+    ) -> TerrainSurface | None:
+        source = str(mesh.source)
         cell, scale = heightmap_scale(dict(mesh.params))
         surface = TerrainSurface.from_terrain(heights, cell, scale, transform.matrix())
         if surface is None and source not in self._reported:

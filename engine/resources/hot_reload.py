@@ -1,5 +1,8 @@
 """Hot reload: watch what a ResourceManager loaded from disk and swap in new versions.
 
+Programs, textures, cube maps, models and heightmaps: a heightmap that changes releases
+the terrains cut from it, which the terrain pass cuts again from the new heights.
+
 Everything happens in :meth:`HotReloader.poll`, which the frame loop calls between frames on
 the thread that owns the GL context: stat the watched files (see :mod:`watcher`), and once
 a change has settled, recompile the programs that depend on it (through ``#include`` too)
@@ -37,6 +40,7 @@ PROGRAM = "program"
 TEXTURE = "texture"
 CUBEMAP = "cubemap"
 MODEL = "model"
+HEIGHTMAP = "heightmap"
 # Idle sweeps 25 times a second: a change is seen before its 50 ms quiet period is over,
 # and then swept every frame, so sweeping more often would not make a reload sooner.
 DEFAULT_INTERVAL = 0.04
@@ -102,8 +106,8 @@ class _Index:
 
 
 class HotReloader:
-    """Watch every program, texture, cube map and model ``resources`` has loaded; reload
-    on change.
+    """Watch every program, texture, cube map, model and heightmap ``resources`` has
+    loaded; reload on change.
 
     ``debounce`` is the quiet period a change must settle for (editors write a save in
     several steps); ``interval`` caps how often :meth:`poll` stats the files while nothing
@@ -133,12 +137,8 @@ class HotReloader:
         self._errors: dict[str, ReloadError] = {}
         self._trials: list[_Trial] = []
         self._index = _Index()
-        self._seen: tuple[list[str], list[tuple[str, bool]], list[str], list[str]] = (
-            [],
-            [],
-            [],
-            [],
-        )
+        self._seen: tuple[list[str], list[tuple[str, bool]], list[str], list[str], list[str]]
+        self._seen = ([], [], [], [], [])
         self._last_sweep = float("-inf")
         self._closed = False
         self._sync()
@@ -212,11 +212,17 @@ class HotReloader:
     def _sync(self) -> None:
         """Watch resources the manager loaded since the last sweep; forget released ones."""
         res = self.resources
-        seen = (res.program_names(), res.texture_keys(), res.cubemap_names(), res.model_names())
+        seen = (
+            res.program_names(),
+            res.texture_keys(),
+            res.cubemap_names(),
+            res.model_names(),
+            res.heightmap_names(),
+        )
         if seen == self._seen:
             return
         self._seen = seen
-        programs, textures, cubemaps, models = seen
+        programs, textures, cubemaps, models, heightmaps = seen
         wanted: set[str] = set()
         for name in programs:
             key = resource_key(PROGRAM, name)
@@ -242,6 +248,12 @@ class HotReloader:
                 # The model file, its buffers and MTL libraries; embedded images go with it.
                 files = frozenset(res.model_files(name))
                 self._watched[key] = _Watched(MODEL, name, frozenset(), files)
+        for name in heightmaps:
+            key = resource_key(HEIGHTMAP, name)
+            wanted.add(key)
+            if key not in self._watched:
+                files = frozenset(res.heightmap_files(name))
+                self._watched[key] = _Watched(HEIGHTMAP, name, frozenset(), files)
         for key in list(self._watched):
             if key not in wanted:
                 del self._watched[key]
@@ -312,6 +324,8 @@ class HotReloader:
                 self._reload_texture(watched)
             elif watched.kind == MODEL:
                 self._reload_model(watched)
+            elif watched.kind == HEIGHTMAP:
+                self._reload_heightmap(watched)
             else:
                 self._reload_cubemap(watched)
         except ShaderError as exc:
@@ -347,6 +361,11 @@ class HotReloader:
     def _reload_model(self, watched: _Watched) -> None:
         self.resources.reload_model(watched.name)
         watched.slow_files = frozenset(self.resources.model_files(watched.name))
+        watched.retry_dirs = frozenset()
+
+    def _reload_heightmap(self, watched: _Watched) -> None:
+        self.resources.reload_heightmap(watched.name)
+        watched.slow_files = frozenset(self.resources.heightmap_files(watched.name))
         watched.retry_dirs = frozenset()
 
     def _reload_cubemap(self, watched: _Watched) -> None:

@@ -86,6 +86,7 @@ class TerrainMesh:
     chunks: TerrainChunks
     gpu: GpuMesh
     indirect: bool
+    serial: int = 0  # which build of this manager it is: a reloaded heightmap's is new
 
 
 @dataclass
@@ -163,8 +164,10 @@ class ResourceManager:
         self._textures: dict[tuple[str, bool], TextureEntry[moderngl.Texture]] = {}
         self._cubemaps: dict[str, TextureEntry[moderngl.TextureCube]] = {}
         self._heightmaps: dict[str, np.ndarray] = {}
+        self._heightmap_files: dict[str, Path] = {}  # what each was read from, to watch
         self._meshes: dict[str, GpuMesh] = {}
         self._terrains: dict[str, TerrainMesh] = {}
+        self._terrain_builds = 0
         self._samplers: dict[tuple[Any, ...], moderngl.Sampler] = {}
         self._dynamic: dict[str, DynamicEntry] = {}
         self._placeholder: moderngl.TextureCube | None = None
@@ -438,8 +441,34 @@ class ResourceManager:
         """Heights (rows = z, columns = x) in 8-bit units, from ``.raw`` or grayscale PNG."""
         heights = self._heightmaps.get(name)
         if heights is None:
-            heights = images.load_heightmap(self.assets.find(name), self.limits)
+            path = self.assets.find(name)
+            heights = images.load_heightmap(path, self.limits)
             self._heightmaps[name] = heights
+            self._heightmap_files[name] = path
+        return heights
+
+    def heightmap_names(self) -> list[str]:
+        return list(self._heightmaps)
+
+    def heightmap_files(self, name: str) -> list[Path]:
+        _cached(self._heightmaps, name, "heightmap")
+        return [self._heightmap_files[name]]
+
+    def reload_heightmap(self, name: str) -> np.ndarray:
+        """Re-read a cached heightmap and swap it in; on error keep the old one and raise.
+
+        The meshes and terrains built from the old heights are released here, before the
+        next frame: the terrain pass looks its terrain up every frame, so it is cut into
+        chunks again from the new heights on first use, as at start-up.
+        """
+        _cached(self._heightmaps, name, "heightmap")
+        path = self.assets.find(name)
+        heights = images.load_heightmap(path, self.limits)  # raises: the old one stays
+        self._heightmaps[name] = heights
+        self._heightmap_files[name] = path
+        for key in [k for k in self._meshes if _heightmap_source(k) == name]:
+            _release_mesh(self._meshes.pop(key))
+            self._terrains.pop(key, None)
         return heights
 
     # ---- models -----------------------------------------------------------------------
@@ -588,7 +617,9 @@ class ResourceManager:
             high,
         )
         self._meshes[key] = gpu  # counted, released and re-bound to new programs as any mesh
-        terrain = self._terrains[key] = TerrainMesh(chunks, gpu, self.indirect_draws)
+        self._terrain_builds += 1
+        terrain = TerrainMesh(chunks, gpu, self.indirect_draws, self._terrain_builds)
+        self._terrains[key] = terrain
         return terrain
 
     def _upload_mesh(self, data: meshes.MeshData) -> GpuMesh:
@@ -822,6 +853,7 @@ class ResourceManager:
             self._cubemaps.pop(key).texture.release()
         for key in heights:
             del self._heightmaps[key]
+            self._heightmap_files.pop(key, None)
         released = ResourceKeys(meshes, textures, cubes, heights)
         if released:
             log.debug(
@@ -941,6 +973,7 @@ class ResourceManager:
         self._cubemaps.clear()
         self._programs.clear()
         self._heightmaps.clear()
+        self._heightmap_files.clear()
         self._models.clear()
         self._closed = True
 
@@ -998,6 +1031,12 @@ def _release_mesh(gpu: GpuMesh) -> None:
     gpu.vbo.release()
     if gpu.ibo is not None:
         gpu.ibo.release()
+
+
+def _heightmap_source(key: str) -> str | None:
+    """The heightmap a mesh or terrain cache key was built from (``heightmap|<source>|...``)."""
+    kind, _, rest = key.removeprefix(CHUNKS_PREFIX).partition("|")
+    return rest.partition("|")[0] if kind == "heightmap" else None
 
 
 def _mesh_name(mesh: Mesh) -> str:

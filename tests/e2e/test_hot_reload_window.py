@@ -100,3 +100,41 @@ def test_no_hot_reload_leaves_the_window_alone(launch, tmp_path: Path) -> None:
     assert not any("hot reload" in line for line in game.lines)
     game.key("q")
     assert game.wait_exit() == 0
+
+
+def test_saving_a_heightmap_while_playing_reshapes_the_terrain(launch, tmp_path: Path) -> None:
+    """A broken save keeps the last good terrain (one line naming the file, the banner);
+    a good one replaces it; the game plays on throughout."""
+    from tools.hostile_files import scene_with
+
+    terrain = tmp_path / "hills.raw"
+    shutil.copy(REPO / "assets" / "heightmaps" / "terrain.raw", terrain)
+    scene = scene_with(tmp_path, heightmap="hills.raw")
+    game = launch(
+        "play", "--size", "320x180", "--no-vsync", "--scene", str(scene),
+        "--camera-pos", "2056,500,4000", "--yaw", "0", "--pitch", "-10",
+    )  # fmt: skip
+    game.wait_for(r"^tarn: hot reload on")
+    game.camera()
+    before = keep(game.grab(), tmp_path / "before.png")
+
+    mark = len(game.lines)
+    terrain.write_bytes(terrain.read_bytes()[:1000])
+    index, _ = game.wait_for(r"hills\.raw: a \.raw heightmap must hold N\*N bytes", after=mark)
+    game.camera()
+    broken = keep(game.grab(), tmp_path / "broken.png")
+    assert red_banner(broken) > 0.01, "the banner names the file"
+    top = slice(0, broken.shape[0] // 3)  # above the banner: the same hills
+    assert np.abs(broken[top].astype(int) - before[top].astype(int)).mean() < 2
+
+    mark = len(game.lines)
+    terrain.write_bytes(bytes(64 * 64))  # flat: the hills go
+    game.wait_for(r"reloaded heightmap:hills\.raw", after=mark)
+    game.camera()
+    flat = keep(game.grab(), tmp_path / "flat.png")
+    assert np.abs(flat.astype(int) - before.astype(int)).mean() > 2
+    assert red_banner(flat) < 0.01
+    assert game.process.poll() is None
+    assert not [line for line in game.lines if "Traceback" in line], game.output()
+    game.key("q")
+    assert game.wait_exit() == 0, game.output()

@@ -613,6 +613,46 @@ def test_a_broken_image_keeps_the_old_texture_and_reports_the_file(
         scene.close()
 
 
+# ---- heightmaps -----------------------------------------------------------------------------
+
+
+def test_a_saved_heightmap_reshapes_the_terrain_and_a_broken_one_keeps_it(
+    ctx, shader_copy: Path, asset_copy: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    """Heightmaps were not watched at all. Now a broken save (1000 bytes: no square) keeps
+    the last good terrain with one error naming the file; a good one, of another size,
+    is cut into chunks again; the old terrain's buffers are released each time."""
+    caplog.set_level(logging.INFO, logger=LOGGER)
+    scene = Scene(ctx, shader_copy, asset_copy)
+    try:
+        good = scene.frame()
+        gpu_bytes = scene.resources.gpu_bytes()
+        raw = asset_copy / "heightmaps" / "terrain.raw"
+        original = raw.read_bytes()
+        raw.write_bytes(original[:1000])
+        for pixels in scene.frames(6):
+            assert np.array_equal(pixels, good)
+        error = scene.reloader.errors["heightmap:heightmaps/terrain.raw"]
+        assert error.message == (
+            f"{raw}: a .raw heightmap must hold N*N bytes (a square of 8-bit heights); "
+            "1000 bytes is not a square number"
+        )
+        assert len(error_records(caplog)) == 1
+
+        raw.write_bytes(bytes([255]) * (129 * 129))  # flat, high and smaller: another terrain
+        scene.until(lambda px: not np.array_equal(ground(px), ground(good)))
+        assert scene.reloader.errors == {}
+        assert scene.resources.heightmap("heightmaps/terrain.raw").shape == (129, 129)
+
+        raw.write_bytes(original)
+        scene.until(lambda px: np.array_equal(px, good))
+        assert scene.resources.gpu_bytes() == gpu_bytes, "the replaced terrains are released"
+        names = [r.resource for r in scene.reloads]
+        assert set(names) == {"heightmap:heightmaps/terrain.raw"} and len(names) == 3
+    finally:
+        scene.close()
+
+
 # ---- start-up ------------------------------------------------------------------------------
 
 

@@ -98,7 +98,8 @@ class LitTerrainPass(PreparedPass):
             (
                 np.asarray(mvp, np.float64).tobytes(),
                 eye.astype(np.float64).tobytes(),
-                np.array([scale, terrain.max_pixel_error, id(chunked)], np.float64).tobytes(),
+                # serial, not id(): a reloaded terrain may sit at the freed one's address
+                np.array([scale, terrain.max_pixel_error, chunked.serial], np.float64).tobytes(),
             )
         )
         last = self._selections.get(entity)
