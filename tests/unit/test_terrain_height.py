@@ -170,3 +170,30 @@ def test_an_unreadable_heightmap_is_logged_once_and_gives_no_ground(caplog):
         ]
     finally:
         world.delete()
+
+
+def test_ground_follows_a_reloaded_heightmap_and_keeps_it_when_the_new_one_fails():
+    """A heightmap saved while playing: the camera's ground is the new one from the next
+    frame; one that no longer loads leaves the last good ground."""
+    world = World()
+    try:
+        maps: dict[str, np.ndarray] = {"hills.raw": np.zeros((3, 3), np.float32)}
+
+        def heightmaps(name: str) -> np.ndarray:
+            if name not in maps:
+                raise ResourceError(f"{name}: a .raw heightmap must hold N*N bytes")
+            return maps[name]
+
+        world.create_entity(Terrain(), Mesh("heightmap", "hills.raw"), Transform())
+        ground = Ground(heightmaps)
+        world.activate()
+        ground.refresh()
+        assert ground.height(16.0, 16.0) == 0.0
+        maps["hills.raw"] = np.full((5, 5), 8.0, np.float32)  # what a reload swaps in
+        ground.refresh()
+        assert ground.height(16.0, 16.0) == pytest.approx(10.0)
+        del maps["hills.raw"]  # released, and now fails to load
+        ground.refresh()
+        assert ground.height(16.0, 16.0) == pytest.approx(10.0)
+    finally:
+        world.delete()
