@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 import moderngl
 
 from engine.errors import TarnError
+from engine.signal_safety import signals_deferred
 
 if TYPE_CHECKING:
     import pyglet.window
@@ -56,8 +57,15 @@ def open_window(options: WindowOptions) -> tuple[pyglet.window.Window, moderngl.
     """A visible window with a current 3.3+ core context, and moderngl attached to it.
 
     Raises :class:`DisplayUnavailable` when there is no display and
-    :class:`GLVersionError` when the driver offers too old an OpenGL.
+    :class:`GLVersionError` when the driver offers too old an OpenGL. Ctrl-C and SIGTERM
+    wait until the driver has made its context (and its threads): see
+    :mod:`engine.signal_safety`.
     """
+    with signals_deferred():
+        return _open_window(options)
+
+
+def _open_window(options: WindowOptions) -> tuple[pyglet.window.Window, moderngl.Context]:
     problem = display_problem()
     if problem:
         raise DisplayUnavailable(problem)

@@ -11,7 +11,7 @@ runs, its own handling applies (a clean shutdown that releases every GL object).
 import atexit
 import sys
 
-from game.signals import ignore_signals, stop_at_once_on_signals
+from game.signals import ignore_interrupts, stop_at_once_on_signals
 
 stop_at_once_on_signals()
 
@@ -19,5 +19,5 @@ from game.cli import main  # noqa: E402  (after the handlers, on purpose)
 
 status = main()
 stop_at_once_on_signals()  # exiting: a second signal has nothing left to wait for
-atexit.register(ignore_signals)  # atexit runs before the interpreter resets handlers
+atexit.register(ignore_interrupts)  # atexit runs before the interpreter resets handlers
 sys.exit(status)

@@ -42,11 +42,11 @@ def stop_at_once_on_signals() -> dict[int, object]:
     return previous
 
 
-def ignore_signals() -> None:
+def ignore_interrupts() -> None:
     """For the interpreter's own teardown: Python resets its handlers to the default
-    there, and a late second Ctrl-C would kill the exiting game with a signal."""
-    for signum in SIGNALS:
-        try:
-            signal.signal(signum, signal.SIG_IGN)
-        except ValueError:
-            pass
+    there, and a late Ctrl-C would kill the exiting game with a signal. SIGTERM keeps
+    the default: a supervisor's SIGTERM still ends a teardown that hangs."""
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:
+        pass

@@ -30,6 +30,7 @@ from engine.resources.shader_check import StageCompiler
 from engine.resources.terrain_chunks import TerrainChunks, build_chunks
 from engine.resources.usage import ResourceKeys
 from engine.resources.vertex_arrays import make_vertex_array
+from engine.signal_safety import signals_deferred
 
 log = logging.getLogger(__name__)
 
@@ -732,21 +733,8 @@ class ResourceManager:
         if defines:
             sources = {stage: _with_defines(src, defines) for stage, src in sources.items()}
         texts = {stage: src.text for stage, src in sources.items()}
-        # Compile errors found first, stage by stage: moderngl leaks GL objects on them.
-        stage_logs = self._stage_compiler.errors(texts) if self._stage_compiler else {}
-        if stage_logs:
-            message, locations = _map_stage_logs(stage_logs, sources)
-            raise ShaderError(message, locations)
-        self._clear_gl_errors()
-        try:
-            program = self.ctx.program(
-                vertex_shader=texts["vertex_shader"],
-                geometry_shader=texts.get("geometry_shader"),
-                fragment_shader=texts["fragment_shader"],
-            )
-        except moderngl.Error as exc:
-            message, locations = _map_program_error(str(exc), sources)
-            raise ShaderError(message, locations) from None
+        with signals_deferred():  # a signal mid-compile can crash the driver: after it
+            program = self._build_program(texts, sources)
         error = self._gl_error()
         if error is not None:
             program.release()
@@ -759,6 +747,26 @@ class ResourceManager:
         for src in sources.values():
             files += [f for f in src.files if f not in files]
         return program, files
+
+    def _build_program(
+        self, texts: dict[str, str], sources: dict[str, glsl.ShaderSource]
+    ) -> moderngl.Program:
+        """Compile and link; a compile or link error is a ShaderError naming file:line."""
+        # Compile errors found first, stage by stage: moderngl leaks GL objects on them.
+        stage_logs = self._stage_compiler.errors(texts) if self._stage_compiler else {}
+        if stage_logs:
+            message, locations = _map_stage_logs(stage_logs, sources)
+            raise ShaderError(message, locations)
+        self._clear_gl_errors()
+        try:
+            return self.ctx.program(
+                vertex_shader=texts["vertex_shader"],
+                geometry_shader=texts.get("geometry_shader"),
+                fragment_shader=texts["fragment_shader"],
+            )
+        except moderngl.Error as exc:
+            message, locations = _map_program_error(str(exc), sources)
+            raise ShaderError(message, locations) from None
 
     def replace_program(
         self,

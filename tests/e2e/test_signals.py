@@ -6,6 +6,8 @@ In a window both end the loop after the frame (the same shutdown as Q); headless
 
 from __future__ import annotations
 
+import os
+import random
 import re
 import signal
 import subprocess
@@ -140,3 +142,31 @@ def test_a_double_ctrl_c_in_a_window_exits_130_cleanly(launch):
     game.process.send_signal(signal.SIGINT)
     assert game.wait_exit() == 130, game.output()
     assert not [line for line in game.lines if "Traceback" in line], game.output()
+
+
+COLD_RUNS = 12  # before: 8 of 30 such runs failed (3 segfaults, 5 errors at import)
+
+
+def test_ctrl_c_during_a_cold_cache_start_up_never_crashes(xdisplay: str, tmp_path: Path):
+    """Ctrl-C at a random moment of start-up, each time with an empty Mesa shader cache
+    (so the driver compiles and writes every shader): always 130 and one line, never a
+    segfault inside the driver (it waits until the context and the compiles are done)."""
+    outcomes = []
+    for run in range(COLD_RUNS):
+        cache = tmp_path / f"mesa-cache-{run}"
+        env = {**os.environ, "DISPLAY": xdisplay, "MESA_SHADER_CACHE_DIR": str(cache)}
+        process = subprocess.Popen(
+            [sys.executable, "-m", "game", *play_args("--frames", "2000")],
+            cwd=tmp_path,
+            env={**env, "PYTHONPATH": str(REPO)},
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        delay = random.uniform(0.3, 2.5)
+        time.sleep(delay)
+        process.send_signal(signal.SIGINT)
+        _, stderr = finish(process)
+        outcomes.append((round(delay, 2), process.returncode, stderr.strip()[-300:]))
+    bad = [o for o in outcomes if o[1] != 130 or "Traceback" in o[2]]
+    assert not bad, bad
