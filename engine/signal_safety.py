@@ -21,8 +21,10 @@ DEFERRED = frozenset({signal.SIGINT, signal.SIGTERM})
 @contextmanager
 def signals_deferred() -> Iterator[None]:
     """Block SIGINT and SIGTERM in this thread for the block; pending ones fire after."""
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, DEFERRED)
-    try:
+    previous: set[int | signal.Signals] | None = None
+    try:  # inside the try: a handler raising right after the block must still undo it
+        previous = signal.pthread_sigmask(signal.SIG_BLOCK, DEFERRED)
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        if previous is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
