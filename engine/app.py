@@ -23,12 +23,28 @@ import esper
 import moderngl
 import numpy as np
 
-from engine.camera_controller import FlyCameraController
+from engine.camera_controller import WALK, FlyCameraController, set_mode
 from engine.clock import SceneClock
-from engine.components import Camera, FlyCamera, FrameStats, Name, OverlayState, ReloadErrors
+from engine.components import (
+    Camera,
+    FlyCamera,
+    Follow,
+    FrameStats,
+    Name,
+    OverlayState,
+    ReloadErrors,
+)
 from engine.controls import HELP_LINES, Controls
 from engine.errors import TarnError
+from engine.gameplay.commands import Commands
+from engine.gameplay.context import FrameContext, Services
+from engine.gameplay.events import Events
+from engine.gameplay.ground import WorldGround
+from engine.gameplay.runner import SystemRunner
+from engine.gameplay.stages import band_priority
+from engine.headless_window import open_headless
 from engine.input import InputState
+from engine.input_map import InputMap
 from engine.loop_stats import LoopStats, PhaseTimes
 from engine.plugins import Plugins, discover_plugins
 from engine.render.debug_views import check_view
@@ -40,9 +56,12 @@ from engine.render.target import SceneTarget, supported_samples
 from engine.renderer import Renderer, fewer_samples_message, frame_samples
 from engine.resources.finder import AssetFinder
 from engine.resources.manager import ResourceManager
+from engine.resources.usage import ResourceKeys, keys_in_use, keys_of
+from engine.scene import Scene
+from engine.scene.loader import SceneLoader
 from engine.screenshots import save_screenshot
 from engine.steps import Contained, step_label
-from engine.systems import install_scene_systems
+from engine.systems import engine_system_classes, install_scene_systems
 from engine.window import WindowOptions, open_window
 from engine.world import World
 
@@ -56,8 +75,6 @@ BetweenFrames = Callable[["App"], None]
 
 __all__ = ["HELP_LINES", "App", "AppOptions", "build_app_pipeline", "setup_or_release"]
 
-CONTROLLER_PRIORITY = 1000  # the camera moves first: the view is final before systems read it
-
 
 @dataclass
 class AppOptions:
@@ -68,6 +85,8 @@ class AppOptions:
     ``max_frames`` quits after that many frames (smoke tests, benchmarks).
     ``max_dt`` caps one frame's step, so a stall never flings the camera across the map.
     ``msaa`` is the samples a pixel (None: the scene's ``antialiasing``, else the default).
+    ``headless`` plays with no window (EGL; events come only from a script) and
+    ``fixed_dt`` makes every frame the same step, so a scripted run is deterministic.
     """
 
     size: tuple[int, int] = (1280, 720)
@@ -80,6 +99,8 @@ class AppOptions:
     show_help: bool = True
     max_dt: float = 0.25
     msaa: int | None = None
+    headless: bool = False  # no window: an EGL context, nothing presented
+    fixed_dt: float | None = None  # every frame covers exactly this (input scripts, tests)
 
 
 def build_app_pipeline(passes: Sequence[str] | None, plugins: Plugins | None = None) -> Pipeline:
@@ -123,6 +144,8 @@ class App:
         options: AppOptions | None = None,
         notify: Notify | None = None,
         plugins: Plugins | None = None,
+        scene: Scene | None = None,
+        loader: SceneLoader | None = None,
     ) -> None:
         self.world = world
         self.assets = assets
@@ -130,8 +153,27 @@ class App:
         self.options = options or AppOptions()
         self.notify: Notify = notify or log.info
         self.plugins = plugins
-        self.input = InputState()
+        self.scene = scene
+        self.loader = loader
+        self.input = InputState(
+            bindings=scene.bindings() if scene is not None else InputMap.default()
+        )
         self.clock = SceneClock()
+        self.events = Events()
+        self.commands = Commands(world, self._build_entity, self._despawned)
+        self.runner = SystemRunner(world)
+        self.context = FrameContext(
+            world,
+            self.clock,
+            self.input,
+            self.commands,
+            self.events,
+            services=Services(
+                screenshot=self.request_screenshot,
+                quit=self.quit,
+                play_sound=None,
+            ),
+        )
         self.frames = 0
         self.stats = LoopStats()
         self.controls = Controls(self)
@@ -145,6 +187,7 @@ class App:
         self._stats: FrameStats | None = None
         self._quit = False
         self._screenshot = False
+        self._screenshot_paths: list[Path] = []
         self._last_start: float | None = None
         self._msaa_off = False  # M switched anti-aliasing off for now
 
@@ -232,9 +275,37 @@ class App:
         """Stop after the current frame; :meth:`run` then releases everything."""
         self._quit = True
 
-    def request_screenshot(self) -> None:
-        """Save the next finished frame (overlays included) under ``screenshot_dir``."""
-        self._screenshot = True
+    def request_screenshot(self, path: Path | None = None) -> None:
+        """Save the next finished frame (overlays included): to ``path``, or under
+        ``screenshot_dir`` with a timestamped name."""
+        if path is None:
+            self._screenshot = True
+        else:
+            self._screenshot_paths.append(Path(path))
+
+    def set_scene(self, scene: Scene) -> None:
+        """The scene now running (a reload's): its bindings, systems and fixed step."""
+        self.scene = scene
+        self.input.rebind(scene.bindings())
+        self.runner.listed = set(scene.systems or ())
+        self.context.fixed_timestep = scene.fixed_timestep
+
+    def _build_entity(self, prefab: str | None, name: str, tables: Any) -> list[Any]:
+        """A spawned entity's components, checked as the scene file's would be."""
+        if self.scene is None:
+            raise TarnError("spawning from a prefab needs the scene the game plays")
+        loader = self.loader or SceneLoader(schema=self.scene.schema)
+        table = {"name": name, **({"prefab": prefab} if prefab is not None else {}), **tables}
+        return loader.entity(self.scene, table).build(self.scene.schema)
+
+    def _despawned(self, entities: list[int], delete: Callable[[], None]) -> None:
+        """Delete despawned entities; release what they used and nothing else does."""
+        used = keys_of([c for e in entities for c in self.world.components_for_entity(e)])
+        delete()
+        if self._handles.resources is None or not used:
+            return
+        listed = ResourceKeys.listed(self.scene.resources) if self.scene else ResourceKeys()
+        self.resources.sweep(keys_in_use(self.world) | listed, among=used)
 
     def refresh_stats(self, now: float, force: bool = False) -> None:
         """Copy loop and pipeline numbers into FrameStats while the stats overlay shows."""
@@ -301,9 +372,12 @@ class App:
         options = self.options
         if self.plugins is None:
             self.plugins = discover_plugins()
-        window, ctx = open_window(
-            WindowOptions(options.size, options.title, options.fullscreen, options.vsync)
-        )
+        if options.headless:
+            window, ctx = open_headless(options.size)
+        else:
+            window, ctx = open_window(
+                WindowOptions(options.size, options.title, options.fullscreen, options.vsync)
+            )
         handles = self._handles
         handles.window, handles.ctx = window, ctx
         try:
@@ -351,26 +425,51 @@ class App:
             handles.window.set_exclusive_mouse(False)
             handles.window.close()
             handles.window = None
+            if self.options.headless and handles.ctx is not None:
+                handles.ctx.release()  # ours: no window owns a headless context
         handles.ctx = None
 
     def _install_systems(self) -> None:
-        """Camera controller first (the view must be final before anything reads it), then
-        every installed system in its declared order."""
+        """The camera controller first (input stage: the view is final before anything
+        reads it), then the engine's and every installed system in its stage and order;
+        the runner decides each frame which of them this scene runs."""
         self.world.activate()
         if esper.get_processor(FlyCameraController) is None:
             # Heights through whichever manager is open now: the camera keeps off the ground.
             controller = FlyCameraController(self.input, self._heightmap)
-            self.world.add_processor(controller, priority=CONTROLLER_PRIORITY)
+            self.world.add_processor(controller, priority=band_priority("input", 0))
             self._handles.processors.append(controller)
         assert self.plugins is not None
         installed = install_scene_systems(self.world, lambda: self.resources, self.plugins.systems)
         for _name, processor in installed:
             self._handles.processors.append(processor)
+        self.runner = SystemRunner(
+            self.world,
+            names={cls: name for name, cls in self.plugins.systems.items()},
+            listed=(self.scene.systems or ()) if self.scene is not None else (),
+            engine_owned=engine_system_classes(),
+            schema=self.plugins.schema,
+        )
+        self.context.ground = WorldGround(self.world, self._heightmap)
+        if self.scene is not None:
+            self.context.fixed_timestep = self.scene.fixed_timestep
+        self._give_camera_its_controller()
+
+    def _give_camera_its_controller(self) -> None:
+        """The active camera gets the fly (or walk) controller its scene asks for, unless
+        it says ``controller = "none"`` or a follow rig drives it."""
         camera = active_camera(self.world)
-        if not any(cam is camera for _, (cam, _fly) in self.world.query(Camera, FlyCamera)):
-            for entity, cam in self.world.query_component(Camera):
-                if cam is camera:
-                    self.world.add_component(entity, FlyCamera())
+        for entity, cam in self.world.query_component(Camera):
+            if cam is not camera or cam.controller == "none":
+                continue
+            if self.world.try_component(entity, Follow) is not None:
+                continue
+            fly = self.world.try_component(entity, FlyCamera)
+            if fly is None:
+                fly = FlyCamera()
+                self.world.add_component(entity, fly)
+            if cam.controller == "walk" and fly.mode != WALK:
+                set_mode(fly, WALK)
 
     def _heightmap(self, name: str) -> np.ndarray:
         return self.resources.heightmap(name)
@@ -392,6 +491,8 @@ class App:
         handles = self._handles
         start = time.perf_counter()
         dt = 0.0 if self._last_start is None else min(start - self._last_start, self.options.max_dt)
+        if self.options.fixed_dt is not None:
+            dt = self.options.fixed_dt
         self._last_start = start
         self.stats.frame_started(start)
 
@@ -422,8 +523,12 @@ class App:
         if self._screenshot:
             self._screenshot = False
             self._save_screenshot(target)
+        for path in self._screenshot_paths:
+            self.contain(f"screenshot {path}", functools.partial(self._save_to, target, path))
+        self._screenshot_paths.clear()
         after_render = time.perf_counter()
-        handles.presenter.present(target.colour, self.ctx.screen, target.size)
+        if not self.options.headless:
+            handles.presenter.present(target.colour, self.ctx.screen, target.size)
         after_present = time.perf_counter()
         handles.window.flip()
         end = time.perf_counter()
@@ -451,21 +556,13 @@ class App:
             self.quit()
 
     def _process_systems(self) -> None:
-        """esper's ``process``, each processor contained on its own.
-
-        esper runs its processors in one loop, so one that raises would stop the rest
-        for the frame; the same loop here, over esper's priority-sorted list, lets the
-        others (the camera, the water) run while a broken one shows on the banner.
-        """
-        self.world.activate()
-        processors = getattr(esper, "_processors", None)
-        if processors is None:  # an esper without the list: contain them as one
-            self.contain("systems", lambda: self.world.process(self.clock))
-            return
-        esper.clear_dead_entities()
-        for processor in list(processors):
-            label = f"system {type(processor).__name__}"
-            self.contain(label, functools.partial(processor.process, self.clock))
+        """Every system of the frame, stage by stage, each contained on its own: one that
+        raises shows on the banner while the others (the camera, the water) run on."""
+        self.context.frame = self.frames
+        if self.context.ground is not None:
+            self.context.ground.refresh()
+        self.runner.run(self.context, self.contain)
+        self.events.next_frame()
 
     def samples(self) -> int:
         """Samples a pixel the next frame gets (``--msaa``, the scene's, or the default)."""
@@ -512,6 +609,12 @@ class App:
                 self.options.msaa = supported_samples(self.ctx, 4)
         samples = self.samples()
         self.notify(f"anti-aliasing {samples}x MSAA" if samples > 1 else "anti-aliasing off")
+
+    def _save_to(self, target: SceneTarget, path: Path) -> None:
+        """A screenshot a game or a script asked for, to its own path."""
+        path.parent.mkdir(parents=True, exist_ok=True)
+        target.read_image().save(path)
+        self.notify(f"screenshot saved to {path.resolve()}")
 
     def _save_screenshot(self, target: SceneTarget) -> None:
         path = save_screenshot(target.read_image(), self.options.screenshot_dir)

@@ -47,7 +47,7 @@ class FlyCameraController(esper.Processor):
         if self.ground is not None:
             self.ground.refresh()
         for _, (camera, fly) in esper.get_components(Camera, FlyCamera):
-            if not camera.active:
+            if not camera.active or camera.controller == "none":
                 continue
             if state.captured and (state.mouse_dx or state.mouse_dy):
                 turn(camera, -state.mouse_dx * fly.sensitivity, state.mouse_dy * fly.sensitivity)

@@ -72,6 +72,10 @@ def _ones3() -> Any:
     return _vec3((1.0, 1.0, 1.0))
 
 
+def _behind() -> Any:  # a follow rig's eye: above and behind a target facing -Z
+    return _vec3((0.0, 4.0, 10.0))
+
+
 def _floats4(values: Any) -> tuple[float, float, float, float]:
     r, g, b, a = values
     return float(r), float(g), float(b), float(a)
@@ -248,6 +252,14 @@ class Camera:
     near: Annotated[float, Range(above=0.0)] = 1.0
     far: Annotated[float, Range(above=0.0), Doc("beyond near")] = 15000.0
     active: bool = True
+    controller: Annotated[
+        Literal["fly", "walk", "none"],
+        Doc("who moves it: the fly camera, walking on the ground, or only the game"),
+    ] = "fly"
+    mouse: Annotated[
+        Literal["look", "pointer"],
+        Doc("look captures the mouse for mouse-look; pointer leaves it free to click"),
+    ] = "look"
 
     def __setattr__(self, name: str, value: Any) -> None:
         if name == "position":  # (x, y, z) or a list: stored as the array the math reads
@@ -266,6 +278,31 @@ class Camera:
             matrix.flags.writeable = False
             cached = self.__dict__["_projection"] = (key, matrix)
         return cached[1]
+
+
+@dataclass
+class Follow:
+    """A camera rig that trails an entity: behind it, smoothed, never under the ground.
+
+    ``offset`` is where the eye sits from the target, in the target's own frame (its yaw
+    turns it) unless ``world_offset``; the eye looks at the target's origin raised by
+    ``look_height``. ``smoothing`` is the seconds the eye takes to close most (63%) of
+    the way (0: rigidly attached); the eye stays ``clearance`` above the terrain.
+    """
+
+    scene_requires: ClassVar[tuple[str, ...]] = ("camera",)
+    scene_shorthand: ClassVar[str] = "target"  # follow = "player"
+
+    target: Annotated[
+        str,
+        Text(pattern=re.compile(r".*\S", re.S), pattern_words="an entity's name"),
+        Doc("the entity to follow"),
+    ]
+    offset: Annotated[ArrayField, Vector(3)] = field(default_factory=_behind)
+    look_height: Annotated[float, Range(-1e6, 1e6)] = 1.5
+    smoothing: Annotated[float, Range(0.0, 60.0), Doc("seconds; 0 is rigid")] = 0.15
+    clearance: Annotated[float, Range(0.0, 1e6), Doc("above the ground")] = 1.0
+    world_offset: Annotated[bool, Doc("the offset ignores the target's turn")] = False
 
 
 @dataclass

@@ -1,9 +1,11 @@
-"""The player's controls: window events to input actions, and the command keys.
+"""The player's controls: window events to input names, and the command keys.
 
-Keys that move the camera become held actions in :class:`~engine.input.InputState`
-(systems read intentions, never key codes); the other keys are commands (F1 help, F3
-stats, F4 debug view, M anti-aliasing, P pause, G walk, 1-9 toggle a pass, F10 where am
-I, F12 screenshot, Esc, Q).
+pyglet's key codes become names here, at the window's edge (``"w"``, ``"f12"``,
+``"mouse:left"``), and go to :class:`~engine.input.InputState`, whose bindings make them
+actions (systems read intentions, never key codes). An input script or a test calls
+:meth:`Controls.key_down` and friends with the same names and no window. Some keys are
+also commands (F1 help, F3 stats, F4 debug view, M anti-aliasing, P pause, G walk, 1-9
+toggle a pass, F10 where am I, F12 screenshot, Esc, Q).
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 from engine.camera_controller import WALK, toggle_mode
 from engine.components import Camera, FlyCamera
-from engine.input import default_key_bindings
+from engine.input_map import key_name
 from engine.render.debug_views import next_view
 from engine.render.frame import active_camera
 from engine.render.pass_base import RenderPass, is_overlay
@@ -56,25 +58,24 @@ class Controls:
 
     def __init__(self, app: App) -> None:
         self.app = app
-        self.bindings: dict[int, str] = {}
-        self.commands: dict[int, Callable[[], None]] = {}
+        self.commands: dict[str, Callable[[], None]] = self._command_keys()
         self._first_input = True
 
     def attach(self, window: EventSource) -> None:
-        """Bind the keys and push one handler frame holding every handler we use.
+        """Push one handler frame holding every handler we use.
 
         Pushed explicitly, with no ``@window.event``, so nothing can replace a handler
         pushed earlier (pyglet installs decorated handlers in the topmost frame).
         """
-        self.bindings = default_key_bindings()
-        self.commands = self._command_keys()
         window.push_handlers(
             on_key_press=self.on_key_press,
             on_key_release=self.on_key_release,
             on_mouse_motion=self.on_mouse_motion,
             on_mouse_drag=self.on_mouse_drag,
             on_mouse_press=self.on_mouse_press,
+            on_mouse_release=self.on_mouse_release,
             on_mouse_scroll=self.on_mouse_scroll,
+            on_text=self.on_text,
             on_deactivate=self.on_deactivate,
             on_close=self.on_close,
         )
@@ -142,9 +143,16 @@ class Controls:
             f"--pitch {camera.pitch:.3f} --fov {camera.fov:g}"
         )
 
+    def mouse_look(self) -> bool:
+        """Whether the active camera wants mouse-look (``mouse = "look"``), not a pointer."""
+        camera = active_camera(self.app.world)
+        return camera is None or getattr(camera, "mouse", "look") == "look"
+
     def capture_mouse(self, captured: bool) -> None:
         """Mouse-look on (pointer hidden and held by the window) or off."""
         state = self.app.input
+        if captured and not self.mouse_look():
+            return  # a pointer game keeps its pointer
         if captured == state.captured:
             return
         state.captured = captured
@@ -157,64 +165,86 @@ class Controls:
         else:
             self.app.quit()
 
-    def _command_keys(self) -> dict[int, Callable[[], None]]:
-        from pyglet.window import key
-
+    def _command_keys(self) -> dict[str, Callable[[], None]]:
         app = self.app
-        commands: dict[int, Callable[[], None]] = {
-            key.ESCAPE: self.escape,
-            key.Q: app.quit,
-            key.F1: self.toggle_help,
-            key.F3: self.toggle_stats,
-            key.F4: self.cycle_debug_view,
-            key.F10: self.report_camera,
-            key.F12: app.request_screenshot,
-            key.P: self.toggle_pause,
-            key.G: self.toggle_walk,
-            key.M: app.toggle_msaa,
+        commands: dict[str, Callable[[], None]] = {
+            "escape": self.escape,
+            "q": app.quit,
+            "f1": self.toggle_help,
+            "f3": self.toggle_stats,
+            "f4": self.cycle_debug_view,
+            "f10": self.report_camera,
+            "f12": app.request_screenshot,
+            "p": self.toggle_pause,
+            "g": self.toggle_walk,
+            "m": app.toggle_msaa,
         }
         for number in range(1, 10):
-            for symbol in (getattr(key, f"_{number}"), getattr(key, f"NUM_{number}")):
-                commands[symbol] = functools.partial(self.toggle_pass, number)
+            for name in (str(number), f"num_{number}"):
+                commands[name] = functools.partial(self.toggle_pass, number)
         return commands
 
     # ---- window events ---------------------------------------------------------------
 
     def first_touch(self) -> None:
-        """The first click or key press starts mouse-look and puts the help away."""
+        """The first click or key press starts mouse-look (when the camera looks with the
+        mouse) and puts the help away."""
         if self._first_input:
             self._first_input = False
             self.app.overlay.help = False
             self.capture_mouse(True)
 
-    def on_key_press(self, symbol: int, modifiers: int) -> bool:
-        command = self.commands.get(symbol)
+    # ---- input by name (the window's events and input scripts both come here) --------
+
+    def key_down(self, name: str) -> None:
+        """A key went down: its actions are pressed, and a command key does its command."""
+        command = self.commands.get(name)
         if command not in (self.escape, self.app.quit):  # quitting keys never capture
             self.first_touch()
-        action = self.bindings.get(symbol)
-        if action is not None:
-            self.app.input.press(action)
+        self.app.input.key_down(name)
         if command is not None:
             command()
+
+    def key_up(self, name: str) -> None:
+        self.app.input.key_up(name)
+
+    def button_down(self, button: str, x: float | None = None, y: float | None = None) -> None:
+        """A mouse button (``left``, ``middle``, ``right``) went down at window (x, y)."""
+        if x is not None and y is not None:
+            self.app.input.move_mouse(0.0, 0.0, x, y)
+        self.first_touch()
+        self.capture_mouse(True)  # a click after Esc captures the mouse again (look mode)
+        self.app.input.key_down(f"mouse:{button}")
+
+    def button_up(self, button: str) -> None:
+        self.app.input.key_up(f"mouse:{button}")
+
+    # ---- window events ----------------------------------------------------------------
+
+    def on_key_press(self, symbol: int, modifiers: int) -> bool:
+        self.key_down(_symbol_name(symbol))
         return True  # handled: pyglet's default would close the window on Esc
 
     def on_key_release(self, symbol: int, modifiers: int) -> bool:
-        action = self.bindings.get(symbol)
-        if action is not None:
-            self.app.input.release(action)
+        self.key_up(_symbol_name(symbol))
         return True
 
+    def on_text(self, text: str) -> None:
+        self.app.input.type_text(text)
+
     def on_mouse_motion(self, x: int, y: int, dx: float, dy: float) -> None:
-        self.app.input.move_mouse(dx, dy)
+        self.app.input.move_mouse(dx, dy, x, y)
 
     def on_mouse_drag(
         self, x: int, y: int, dx: float, dy: float, buttons: int, modifiers: int
     ) -> None:
-        self.app.input.move_mouse(dx, dy)
+        self.app.input.move_mouse(dx, dy, x, y)
 
     def on_mouse_press(self, x: int, y: int, button: int, modifiers: int) -> None:
-        self.first_touch()
-        self.capture_mouse(True)  # a click after Esc captures the mouse again
+        self.button_down(_button_name(button), x, y)
+
+    def on_mouse_release(self, x: int, y: int, button: int, modifiers: int) -> None:
+        self.button_up(_button_name(button))
 
     def on_mouse_scroll(self, x: int, y: int, scroll_x: float, scroll_y: float) -> None:
         self.app.input.turn_wheel(scroll_y)
@@ -226,3 +256,17 @@ class Controls:
     def on_close(self) -> bool:
         self.app.quit()
         return True  # we close the window ourselves, after releasing GL objects
+
+
+def _symbol_name(symbol: int) -> str:
+    from pyglet.window import key  # only where a window exists: importing it opens one
+
+    return key_name(key.symbol_string(symbol))
+
+
+def _button_name(button: int) -> str:
+    from pyglet.window import mouse
+
+    return {mouse.LEFT: "left", mouse.MIDDLE: "middle", mouse.RIGHT: "right"}.get(
+        button, f"button{button}"
+    )

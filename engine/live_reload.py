@@ -188,6 +188,9 @@ class SceneReloadStep:
                 app.replace_pipeline(pipeline, set_up=True)
             elif pipeline is not None:
                 pipeline.release()
+            set_scene = getattr(app, "set_scene", None)  # bindings, systems, fixed step
+            if set_scene is not None:
+                set_scene(self.reloader.scene)
             self._warn_undrawn(app)
         elif self._pipeline is not None:  # prepared for a scene that was then refused
             self._pipeline.release()

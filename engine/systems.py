@@ -1,13 +1,16 @@
-"""Logic systems (esper processors) that animate the scene from the scene clock.
+"""Logic systems (esper processors): the engine's, and those plugins and games add.
 
 Systems come from the ``tarn.systems`` entry-point group, the engine's own included
 (``water_flow``): each entry is an ``esper.Processor`` subclass built with no arguments,
-whose ``process(clock)`` receives the :class:`~engine.clock.SceneClock`. A system may say
-which systems it runs ``after`` or ``before`` (by entry-point name; only ties between
-installed systems count) and a ``priority`` (higher first) for the rest. ``play`` runs
-them every frame, ``render`` once with the clock at ``--time``: a system that computes
-from ``clock.time`` (not by adding up ``clock.dt``) shows in a still exactly what a
-playing game shows at that time.
+whose ``process(ctx)`` receives the :class:`~engine.gameplay.context.FrameContext` (which
+also reads as the scene clock: ``ctx.time``, ``ctx.dt``). A system says its ``stage``
+(:mod:`engine.gameplay.stages`; default ``update``), which systems of its stage it runs
+``after`` or ``before`` (by entry-point name; only ties between installed systems count)
+and a ``priority`` (higher first) for the rest; and ``requires``, the components (scene
+table names or classes) a scene must hold for it to run: a system that declares none runs
+only in scenes that list it under ``[scene] systems``. ``play`` runs them every frame,
+``render`` once with the clock at ``--time``: a system that computes from ``ctx.time``
+shows in a still exactly what a playing game shows at that time.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from engine.clock import SceneClock
 from engine.components import Material, Water
 from engine.entries import BrokenEntry, load_group
 from engine.errors import PluginError, TarnError
+from engine.gameplay.stages import STAGES, band_priority, stage_of_class
 from engine.ordering import find_cycle, topological
 from engine.world import World
 
@@ -33,6 +37,8 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 SYSTEM_GROUP = "tarn.systems"
+PLUGIN_FIRST = 10  # places in a stage before the installed systems: the engine's own
+LAST = 9_000  # the place in a stage of the engine systems that close it
 
 if TYPE_CHECKING:
     from engine.resources.manager import ResourceManager
@@ -45,6 +51,8 @@ class WaterFlowSystem(esper.Processor):
     A pure function of time (not an accumulator), so a still rendered at ``--time T``
     is the same frame a playing game shows at T.
     """
+
+    requires = (Water,)
 
     def process(self, clock: SceneClock) -> None:
         for _, (water, material) in esper.get_components(Water, Material):
@@ -62,6 +70,10 @@ def _system_class(ep: EntryPoint, cls: Any) -> type[esper.Processor]:
             raise PluginError(f"{cls.__name__}.{attribute} must be a tuple of system names")
     if not isinstance(getattr(cls, "priority", 0), int):
         raise PluginError(f"{cls.__name__}.priority must be a whole number")
+    stage_of_class(cls)
+    requires = getattr(cls, "requires", ())
+    if isinstance(requires, str) or not all(isinstance(r, str | type) for r in requires):
+        raise PluginError(f"{cls.__name__}.requires must be a tuple of component names")
     return cls
 
 
@@ -79,10 +91,18 @@ def discover_systems() -> dict[str, type[esper.Processor]]:
 
 
 def order_systems(registry: Mapping[str, type[esper.Processor]]) -> list[str]:
-    """System names in running order: ``after``/``before`` ties, then priority, then name.
+    """System names in running order: by stage, then ``after``/``before`` ties within a
+    stage, then priority, then name.
 
     A cycle of ties is an error naming the systems in it.
     """
+    by_stage: dict[str, dict[str, type[esper.Processor]]] = {s: {} for s in STAGES}
+    for name, cls in registry.items():
+        by_stage[stage_of_class(cls)][name] = cls
+    return [name for stage in STAGES for name in _order_stage(by_stage[stage])]
+
+
+def _order_stage(registry: Mapping[str, type[esper.Processor]]) -> list[str]:
     names = sorted(registry, key=lambda n: (-int(getattr(registry[n], "priority", 0)), n))
     edges: dict[str, set[str]] = {n: set() for n in names}
     for name in names:
@@ -100,32 +120,45 @@ def order_systems(registry: Mapping[str, type[esper.Processor]]) -> list[str]:
 
 
 def install_systems(
-    world: World, registry: Mapping[str, type[esper.Processor]], first_priority: int = 0
+    world: World, registry: Mapping[str, type[esper.Processor]]
 ) -> list[tuple[str, esper.Processor]]:
     """Add one of each system to ``world`` in running order, skipping kinds it has.
 
-    esper runs higher priorities first, so the order becomes descending priorities below
-    ``first_priority``. A system whose constructor fails is left out with a warning.
+    Each goes into its stage's band of esper priorities (esper runs higher first), after
+    the engine's own systems of that stage. A system whose constructor fails is left out
+    with a warning.
     """
     world.activate()
     installed: list[tuple[str, esper.Processor]] = []
-    order = order_systems(registry)
-    for position, name in enumerate(order):
-        cls = registry[name]
-        if esper.get_processor(cls) is not None:
+    for name, processor, priority in _made(registry):
+        if esper.get_processor(type(processor)) is not None:
             continue
+        world.add_processor(processor, priority=priority)
+        installed.append((name, processor))
+    return installed
+
+
+def _made(
+    registry: Mapping[str, type[esper.Processor]],
+) -> list[tuple[str, esper.Processor, int]]:
+    """One of each system, made, with the esper priority of its place in its stage."""
+    made: list[tuple[str, esper.Processor, int]] = []
+    position = dict.fromkeys(STAGES, PLUGIN_FIRST)
+    for name in order_systems(registry):
+        cls = registry[name]
+        stage = stage_of_class(cls)
         try:
             processor = cls()
         except Exception as exc:
             log.warning("system %r (%s) could not be made: %s; it does not run", name, cls, exc)
             continue
-        world.add_processor(processor, priority=first_priority - position)
-        installed.append((name, processor))
-    return installed
+        made.append((name, processor, band_priority(stage, position[stage])))
+        position[stage] += 1
+    return made
 
 
 def run_systems_once(
-    world: World, systems: list[tuple[str, esper.Processor]], clock: SceneClock
+    world: World, systems: list[tuple[str, esper.Processor]], clock: SceneClock | Any
 ) -> None:
     """Run each system once (a still); one that raises is an error naming it."""
     world.activate()
@@ -145,18 +178,31 @@ def engine_systems(
 ) -> list[tuple[esper.Processor, int]]:
     """The engine's systems that need the world or its resources, with esper priorities.
 
-    Models are turned into parts first, then things move (sway, the installed systems),
-    and the hierarchy is resolved last, after anything any system spawned, moved or
-    deleted. (Entry-point systems are built with no arguments; these are not.)
+    Models are turned into parts first (input stage), then things move (sway first in
+    the update), the follow camera trails what moved (late update), and the hierarchy is
+    resolved last, after anything any system spawned, moved or deleted. (Entry-point
+    systems are built with no arguments; these are not.)
     """
+    from engine.follow_camera import FollowCameraSystem
     from engine.hierarchy import HierarchySystem
     from engine.model_system import ModelSystem, SwaySystem
 
     return [
-        (ModelSystem(world, resources), 5),
-        (SwaySystem(world), 0),
-        (HierarchySystem(world), -100),
+        (ModelSystem(world, resources), band_priority("input", 1)),
+        (SwaySystem(world), band_priority("update", 0)),
+        (FollowCameraSystem(world, resources), band_priority("late_update", LAST)),
+        (HierarchySystem(world), band_priority("before_render", LAST)),
     ]
+
+
+def engine_system_classes() -> tuple[type, ...]:
+    """The classes of :func:`engine_systems` and the camera controller: always run."""
+    from engine.camera_controller import FlyCameraController
+    from engine.follow_camera import FollowCameraSystem
+    from engine.hierarchy import HierarchySystem
+    from engine.model_system import ModelSystem, SwaySystem
+
+    return (FlyCameraController, ModelSystem, SwaySystem, FollowCameraSystem, HierarchySystem)
 
 
 def scene_systems(
@@ -173,12 +219,7 @@ def scene_systems(
     """
     registry = discover_systems() if registry is None else registry
     made = engine_systems(world, resources)
-    for position, name in enumerate(order_systems(registry)):
-        cls = registry[name]
-        try:
-            made.append((cls(), -1 - position))
-        except Exception as exc:
-            log.warning("system %r (%s) could not be made: %s; it does not run", name, cls, exc)
+    made += [(processor, priority) for _name, processor, priority in _made(registry)]
     return made
 
 

@@ -49,6 +49,19 @@ class World:
         if transform is not None:
             self.transforms.release(transform)
 
+    def entity_exists(self, entity: int) -> bool:
+        self.activate()
+        return bool(esper.entity_exists(entity))
+
+    def entity_named(self, name: str) -> int | None:
+        """The entity whose :class:`~engine.components.Name` is ``name`` (the first one)."""
+        from engine.components import Name
+
+        for entity, found in self.query_component(Name):
+            if found.value == name:
+                return entity
+        return None
+
     def add_component(self, entity: int, component: Any) -> None:
         self.activate()
         old = esper.try_component(entity, type(component))

@@ -12,6 +12,7 @@ from pathlib import Path
 from types import FrameType
 
 from engine.errors import TarnError
+from engine.input_script import parse_screenshot_at
 from engine.render.debug_views import DEBUG_VIEWS
 from game import demo, paths, play
 from game.still import StillOptions, render_still
@@ -187,6 +188,28 @@ def build_parser() -> argparse.ArgumentParser:
         help="do not watch shaders, textures and the scene file for changes "
         "(default: watch them and reload on save)",
     )
+    window.add_argument(
+        "--input-script",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="play the timed key, mouse and text events of FILE (TOML) at its fixed step, "
+        "so the run is the same every time (default: none)",
+    )
+    window.add_argument(
+        "--screenshot-at",
+        type=screenshot_at,
+        action="append",
+        default=[],
+        metavar="N:PATH",
+        help="save frame N (from 1) to PATH; may be given again (default: none)",
+    )
+    window.add_argument(
+        "--headless",
+        action="store_true",
+        help="play with no window (EGL): only a script's events arrive; implied by "
+        "--input-script where there is no display (default: a window)",
+    )
 
     render = sub.add_parser(
         "render",
@@ -293,8 +316,18 @@ def parse_frames(text: str) -> int:
     return frames
 
 
+def screenshot_at(text: str) -> tuple[int, Path]:
+    try:
+        return parse_screenshot_at(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"--screenshot-at: {exc}") from None
+
+
 def run_play(args: argparse.Namespace) -> int:
     options = play.PlayOptions(
+        input_script=args.input_script,
+        screenshots_at=list(args.screenshot_at),
+        headless=args.headless,
         size=args.size,
         fullscreen=args.fullscreen,
         vsync=not args.no_vsync,

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from engine.app import App, AppOptions
+from engine.input_script import InputScript, ScreenshotsAt, ScriptPlayer
 from engine.live_reload import HotReloadStep, SceneReloadStep
 from engine.plugins import Plugins, discover_plugins
 from engine.scene import Scene
@@ -35,6 +36,9 @@ class PlayOptions:
     scene: Path | None = None  # None: game/levels/demo.toml; reloaded on save with hot_reload
     camera_changes: dict[str, Any] = field(default_factory=dict)  # camera fields to override
     msaa: int | None = None  # samples a pixel; None: the scene's antialiasing, else default
+    input_script: Path | None = None  # timed input events, played at the script's fixed step
+    screenshots_at: list[tuple[int, Path]] = field(default_factory=list)  # (frame, path)
+    headless: bool = False  # no window (EGL); implied by a script where there is no display
 
 
 def say(message: str) -> None:
@@ -53,8 +57,10 @@ def build_world(options: PlayOptions, scene: Scene) -> World:
 def run_play(options: PlayOptions) -> int:
     """Play in a window; with no display, render a still instead and still exit 0."""
     problem = display_problem()
-    if problem:
+    headless = options.headless or (problem is not None and options.input_script is not None)
+    if problem and not headless:
         return render_fallback(options, problem)
+    script = InputScript.load(options.input_script) if options.input_script else None
     plugins = discover_plugins()
     loader = plugins.loader([paths.ASSETS], options.shader_roots)
     scene = loader.load(options.scene or DEFAULT_SCENE)
@@ -73,11 +79,20 @@ def run_play(options: PlayOptions) -> int:
             max_frames=options.frames,
             passes=scene.passes,
             msaa=options.msaa,
+            headless=headless,
+            fixed_dt=script.dt if script is not None else None,
+            show_help=script is None,
         ),
         notify=say,
         plugins=plugins,
+        scene=scene,
+        loader=loader,
     )
-    reload_step = HotReloadStep() if options.hot_reload else None
+    if script is not None:
+        app.add_between_frames(ScriptPlayer(script, lambda: app.controls))
+    if options.screenshots_at:
+        app.add_between_frames(ScreenshotsAt(options.screenshots_at))
+    reload_step = HotReloadStep() if options.hot_reload and not headless else None
     if reload_step is not None:
         app.add_between_frames(reload_step)
         app.add_between_frames(SceneReloadStep(scene, loader, plugins=plugins, said=said))

@@ -13,7 +13,13 @@ import numpy as np
 from engine.clock import SceneClock
 from engine.components import Camera, Material, Skybox
 from engine.errors import TarnError
+from engine.gameplay.commands import Commands
+from engine.gameplay.context import FrameContext
+from engine.gameplay.events import Events
+from engine.gameplay.ground import WorldGround
+from engine.gameplay.runner import SystemRunner, fail_naming
 from engine.headless import create_headless_context
+from engine.input import InputState
 from engine.plugins import Plugins, discover_plugins
 from engine.render.gl_calls import load_raw_gl
 from engine.render.pass_base import is_overlay
@@ -25,7 +31,7 @@ from engine.resources.finder import AssetFinder
 from engine.resources.manager import ResourceManager
 from engine.scene import Scene
 from engine.scene.runtime import build_pipeline, preload, require_camera, warn_undrawn
-from engine.systems import install_scene_systems, run_systems_once
+from engine.systems import engine_system_classes, install_scene_systems
 from engine.world import World
 from game import demo, paths
 
@@ -72,10 +78,12 @@ def render_still(
     resources: ResourceManager | None = None
     renderer: Renderer | None = None
     target: SceneTarget | None = None
+    listed: list[str] | None = None  # the scene's [scene] systems
     try:
         if build is None:
             loader = plugins.loader(options.asset_roots, options.shader_roots)
             scene = loader.load(options.scene or DEFAULT_SCENE)
+            listed = scene.systems
             require_camera(scene, camera_given=bool(options.camera or options.camera_changes))
             finder = scene.finder()
             pipeline = build_pipeline(scene, plugins.passes, overlays=options.overlays)
@@ -104,8 +112,8 @@ def render_still(
         renderer = Renderer(ctx, resources, pipeline)
         renderer.debug_view = options.debug_view
         clock = SceneClock(time=options.time)
-        systems = install_scene_systems(world, lambda: resources, plugins.systems)
-        run_systems_once(world, systems, clock)
+        install_scene_systems(world, lambda: resources, plugins.systems)
+        run_systems(world, resources, plugins, clock, listed)
         samples = frame_samples(ctx, world, options.msaa)
         fewer = fewer_samples_message(ctx, world, options.msaa)
         if fewer is not None:
@@ -123,6 +131,29 @@ def render_still(
             resources.close()
         world.delete()
         ctx.release()
+
+
+def run_systems(
+    world: World,
+    resources: ResourceManager,
+    plugins: Plugins,
+    clock: SceneClock,
+    listed: Sequence[str] | None,
+) -> None:
+    """Every system the scene runs, once, as a frame of play would run them at
+    ``clock.time`` (no input, no fixed steps); one that raises fails the still, named."""
+    runner = SystemRunner(
+        world,
+        names={cls: name for name, cls in plugins.systems.items()},
+        listed=listed or (),
+        engine_owned=engine_system_classes(),
+        schema=plugins.schema,
+    )
+    commands = Commands(world)
+    ctx = FrameContext(world, clock, InputState(), commands, Events())
+    ctx.ground = WorldGround(world, resources.heightmap)
+    ctx.ground.refresh()
+    runner.run(ctx, fail_naming)
 
 
 def setup_scene(world: World, scene: Scene, finder: AssetFinder, options: StillOptions) -> None:

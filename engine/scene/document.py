@@ -15,6 +15,7 @@ from typing import Any
 
 from engine.components import Name, Prefab
 from engine.errors import SceneError
+from engine.input_map import InputMap, parse_bindings
 from engine.resources.finder import AssetFinder
 from engine.scene.schema import BUILTIN, Schema
 from engine.world import World
@@ -90,6 +91,9 @@ class Scene:
     entities: list[EntityDef] = field(default_factory=list)
     prefabs: dict[str, ComponentValues] = field(default_factory=dict)
     passes: list[str] | None = None  # None: every registered pass, in constraint order
+    systems: list[str] | None = None  # systems that run though they declare no requires
+    fixed_timestep: float | None = None  # seconds a fixed_update step covers
+    input: dict[str, Any] = field(default_factory=dict)  # the [input] table, as written
     resources: Resources = field(default_factory=Resources)
     description: str = ""
     path: Path | None = None
@@ -117,12 +121,19 @@ class Scene:
             entities=list(self.entities),
             prefabs=dict(self.prefabs),
             passes=None if self.passes is None else list(self.passes),
+            systems=None if self.systems is None else list(self.systems),
+            fixed_timestep=self.fixed_timestep,
+            input=dict(self.input),
             resources=Resources(**self.resources.as_dict()),
             description=self.description,
             path=self.path,
             schema=self.schema,
         )
         self.source = SceneSource(text, snapshot)
+
+    def bindings(self) -> InputMap:
+        """The scene's input bindings: the defaults with its ``[input]`` table over them."""
+        return parse_bindings(self.input, f"{self.path or self.name} [input]")
 
     def finder(self) -> AssetFinder:
         """An asset finder over this scene's folder and its asset roots (for rendering)."""

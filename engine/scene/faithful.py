@@ -60,6 +60,8 @@ def _header(document: TOMLDocument, loaded: Scene, scene: Scene) -> None:
         "name": (loaded.name, scene.name),
         "description": (loaded.description, scene.description),
         "passes": (loaded.passes, scene.passes),
+        "systems": (loaded.systems, scene.systems),
+        "fixed_timestep": (loaded.fixed_timestep, scene.fixed_timestep),
     }
     for key, (before, after) in changes.items():
         if before == after:

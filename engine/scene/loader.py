@@ -22,7 +22,7 @@ from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
 
-from engine.errors import InputError, ResourceError
+from engine.errors import InputError, ResourceError, TarnError
 from engine.fields import (
     ASSET_WORDS,
     IDENTIFIER,
@@ -34,6 +34,7 @@ from engine.fields import (
     describe,
     suggest,
 )
+from engine.input_map import parse_bindings
 from engine.resources.cube_faces import find_cube_faces
 from engine.resources.finder import AssetFinder
 from engine.resources.input_policy import file_type, read_checked
@@ -53,8 +54,9 @@ from engine.scene.text import MAX_DEPTH, LineIndex, document_depth, too_deep
 log = logging.getLogger(__name__)
 
 PASS_GROUP = "tarn.render_passes"  # engine.render.pipeline.ENTRY_POINT_GROUP
-TOP_KEYS = ("scene", "resources", "prefabs", "entities")
-SCENE_KEYS = ("name", "description", "version", "passes")
+TOP_KEYS = ("scene", "resources", "prefabs", "entities", "input")
+SCENE_KEYS = ("name", "description", "version", "passes", "systems", "fixed_timestep")
+MIN_FIXED_STEP, MAX_FIXED_STEP = 1.0 / 1000.0, 1.0  # seconds a fixed_update step may cover
 RESOURCE_KINDS = {
     "textures": "texture",
     "cubemaps": "cubemap",
@@ -119,6 +121,15 @@ class SceneLoader:
         """Load from TOML text; ``path`` (if any) is the file whose folder paths start from."""
         return _Load(self, text, source, path).run()
 
+    def entity(self, scene: Scene, table: Mapping[str, Any], source: str = "spawn") -> EntityDef:
+        """One ``[[entities]]`` table checked against ``scene``'s prefabs, as a load checks
+        it: what a game spawns from code is what the same table in the file would make."""
+        load = _Load(self, "", f"{source} in {scene.path or scene.name}", scene.path)
+        definition = load._entity(0, dict(table), scene.prefabs, {})
+        if load.problems or definition is None:
+            raise SceneLoadError(load.source, load.problems, total=load.count)
+        return definition
+
 
 def load_scene(
     path: str | Path,
@@ -181,6 +192,7 @@ class _Load:
                 )
         scene = Scene(path=self.path, asset_roots=self.roots, schema=self.schema)
         self._scene_table(doc.get("scene", {}), scene)
+        scene.input = self._input(doc.get("input", {}))
         scene.resources = self._resources(doc.get("resources", {}))
         scene.prefabs = self._prefabs(doc.get("prefabs", {}))
         scene.entities = self._entities(doc.get("entities", []), scene.prefabs)
@@ -261,6 +273,52 @@ class _Load:
                     )
             elif key == "passes":
                 scene.passes = self._passes(value, line)
+            elif key == "systems":
+                scene.systems = self._systems(value, line)
+            elif key == "fixed_timestep":
+                ok = isinstance(value, int | float) and not isinstance(value, bool)
+                if not ok or not MIN_FIXED_STEP <= value <= MAX_FIXED_STEP:
+                    self.add(
+                        "scene",
+                        key,
+                        f"seconds a fixed step covers, {MIN_FIXED_STEP:g} to {MAX_FIXED_STEP:g}"
+                        " (1/60 is 0.016667)",
+                        describe(value),
+                        line=line,
+                    )
+                else:
+                    scene.fixed_timestep = float(value)
+
+    def _systems(self, value: Any, line: int | None) -> list[str] | None:
+        ok = isinstance(value, list) and all(
+            isinstance(v, str) and IDENTIFIER.match(v) for v in value
+        )
+        if not ok:
+            self.add(
+                "scene",
+                "systems",
+                "an array of system names (their entry-point names)",
+                describe(value),
+                line=line,
+            )
+            return None
+        return list(value)
+
+    def _input(self, table: Any) -> dict[str, Any]:
+        """The ``[input]`` table, checked now so a wrong key name fails at load time."""
+        try:
+            parse_bindings(table)
+        except TarnError as exc:
+            self.add(
+                "input",
+                "",
+                "input bindings",
+                "",
+                line=self._key_line(0, None, "input"),
+                detail=str(exc),
+            )
+            return {}
+        return dict(table)
 
     def _passes(self, value: Any, line: int | None) -> list[str] | None:
         if not isinstance(value, list) or not all(isinstance(v, str) for v in value):

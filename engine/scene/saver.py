@@ -148,6 +148,9 @@ def scene_from_world(
         entities=entities,
         prefabs=like.prefabs,
         passes=None if like.passes is None else list(like.passes),
+        systems=None if like.systems is None else list(like.systems),
+        fixed_timestep=like.fixed_timestep,
+        input=dict(like.input),
         resources=like.resources,
         description=like.description,
         path=like.path,
@@ -164,7 +167,13 @@ def scene_document(scene: Scene) -> dict[str, Any]:
         header["description"] = scene.description
     if scene.passes is not None:
         header["passes"] = list(scene.passes)
+    if scene.systems is not None:
+        header["systems"] = list(scene.systems)
+    if scene.fixed_timestep is not None:
+        header["fixed_timestep"] = scene.fixed_timestep
     doc: dict[str, Any] = {"scene": header}
+    if scene.input:
+        doc["input"] = dict(scene.input)
     resources = {k: v for k, v in scene.resources.as_dict().items() if v}
     if resources:
         doc["resources"] = resources

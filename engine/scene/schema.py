@@ -25,6 +25,7 @@ import numpy as np
 from engine.components import (
     Antialiasing,
     Camera,
+    Follow,
     Light,
     Material,
     Mesh,
@@ -455,6 +456,11 @@ COMPONENT_SPECS: tuple[ComponentSpec, ...] = (
         Camera,
         check=_check_camera,
         doc="a perspective camera; the first active one draws the frame",
+    ),
+    component_spec(
+        "follow",
+        Follow,
+        doc='a camera rig trailing an entity: follow = { target = "player" }',
     ),
     component_spec("light", Light, doc="a point light"),
     component_spec("skybox", Skybox, doc="the background sky, a cube-map folder"),

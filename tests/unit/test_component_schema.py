@@ -36,7 +36,7 @@ def test_every_built_in_field_comes_from_its_dataclass():
 
 def _some(spec, key):
     given = {"kind": "quad", "program": "lit", "cubemap": "cubemaps/sky", "pass": "lit"}
-    return {**given, "source": "models/boat.gltf", "name": "boat"}[key]
+    return {**given, "source": "models/boat.gltf", "name": "boat", "target": "player"}[key]
 
 
 def test_mesh_kinds_are_the_mesh_builders():
