@@ -486,6 +486,29 @@ class Sway:
     phase: Annotated[float, Range(-1e6, 1e6), Doc("seconds added to the scene time")] = 0.0
 
 
+@dataclass(eq=False)
+class Sound:
+    """A sound the entity makes, played by :class:`~engine.audio.SoundSystem`.
+
+    ``source`` is a .wav or .ogg file, relative to the asset roots. ``autoplay`` starts it
+    when the entity appears (otherwise a system starts it: ``SoundSystem.start``);
+    ``loop`` repeats it until the entity or the component goes. ``positional`` places it
+    at the entity's transform, heard from the active camera: full volume within
+    ``min_distance`` world units, fainter beyond. ``stream`` reads the file as it plays
+    (music) instead of decoding it whole (effects).
+    """
+
+    source: Annotated[str, Asset("sound"), Doc("a .wav or .ogg file")]
+    volume: Annotated[float, Range(0.0, 4.0), Doc("1 is the file's own loudness")] = 1.0
+    loop: Annotated[bool, Doc("repeat until the entity or component goes")] = False
+    positional: Annotated[bool, Doc("heard from the entity's transform")] = False
+    autoplay: Annotated[bool, Doc("start when the entity appears")] = True
+    stream: Annotated[bool, Doc("read as it plays (music), not decoded whole")] = False
+    min_distance: Annotated[
+        float, Range(above=0.0), Doc("positional: full volume within this distance")
+    ] = 1.0
+
+
 @dataclass(frozen=True)
 class ModelPart:
     """Marks an entity the model system made for a node or primitive of a model.

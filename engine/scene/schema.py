@@ -34,6 +34,7 @@ from engine.components import (
     ReflectionProbe,
     Reflective,
     Skybox,
+    Sound,
     Sway,
     Terrain,
     Transform,
@@ -492,6 +493,11 @@ COMPONENT_SPECS: tuple[ComponentSpec, ...] = (
         "sway",
         Sway,
         doc="rock the entity's model (and its children) as on water, from scene time",
+    ),
+    component_spec(
+        "sound",
+        Sound,
+        doc="a sound the entity makes: an effect or music, positional or everywhere",
     ),
     component_spec(
         "pass_settings",
