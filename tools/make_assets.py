@@ -6,6 +6,10 @@ those, so this script recreates equivalents procedurally. Everything is derived 
 reproducible (the .raw byte for byte, the PNGs pixel for pixel whatever the zlib build)
 and the unit tests regenerate them and compare.
 
+The sounds (``assets/sounds/``) are synthesised too: a pick-up blip (WAV, byte for byte
+reproducible) and a short music loop (OGG Vorbis through ``soundfile``; a lossy encoder,
+so the tests compare what it decodes to, not its bytes).
+
 Run ``python tools/make_assets.py [--out DIR] [--seed N]``.
 """
 
@@ -15,6 +19,7 @@ import argparse
 import math
 import sys
 import time
+import wave
 from collections.abc import Callable
 from pathlib import Path
 
@@ -598,13 +603,108 @@ def generate_all(
     return written
 
 
+# --------------------------------------------------------------------------------------
+# Sounds
+# --------------------------------------------------------------------------------------
+
+SOUND_RATE = 22050  # samples a second: plenty for a blip and a chiptune, and small files
+MUSIC_BPM = 120.0
+MUSIC_BEATS = 8  # two bars of 4/4: a 4 s loop
+# The loop's notes, (beat, semitones above A3, beats held): an arpeggio over A minor, F,
+# C and G, with a bass note each bar.
+MUSIC_NOTES: tuple[tuple[float, int, float], ...] = (
+    *((i * 0.5, (0, 3, 7, 12, 7, 3, 0, 3)[i], 0.5) for i in range(8)),
+    *((4 + i * 0.5, (-4, 0, 3, 8, 3, 0, -2, 2)[i], 0.5) for i in range(8)),
+    (0.0, -12, 4.0),
+    (4.0, -16, 2.0),
+    (6.0, -14, 2.0),
+)
+
+
+def make_pickup_blip(rate: int = SOUND_RATE) -> np.ndarray:
+    """A short rising two-tone chirp (0.15 s), as float samples in -1..1.
+
+    The pitch glides up an octave and jumps a fifth halfway: the classic "got it" cue.
+    """
+    n = int(0.15 * rate)
+    t = np.arange(n) / rate
+    half = t >= 0.06
+    frequency = np.where(half, 1320.0, 880.0 * 2.0 ** (t / 0.06 * 0.5))
+    phase = 2.0 * np.pi * np.cumsum(frequency) / rate  # continuous through the glide
+    tone = np.sign(np.sin(phase)) * 0.35 + np.sin(phase) * 0.4  # a little square: chiptune
+    envelope = np.minimum(1.0, t / 0.003) * np.exp(-t / 0.05)
+    envelope *= np.clip((0.15 - t) / 0.01, 0.0, 1.0)  # ends at exactly zero: no click
+    return tone * envelope * 0.8
+
+
+def make_music_loop(rate: int = SOUND_RATE) -> np.ndarray:
+    """A seamless 4 s loop of plucked notes, as float samples in -1..1.
+
+    Each note rings past its slot; what rings past the loop's end is added to its start,
+    so playing the loop again and again is one unbroken piece.
+    """
+    beat = 60.0 / MUSIC_BPM
+    length = int(round(MUSIC_BEATS * beat * rate))
+    out = np.zeros(length)
+    for start_beat, semitones, held in MUSIC_NOTES:
+        frequency = 220.0 * 2.0 ** (semitones / 12.0)
+        n = int(held * beat * rate * 1.5)  # rings on a little after the next note starts
+        t = np.arange(n) / rate
+        decay = 0.25 if semitones >= -3 else 0.9
+        note = np.sin(2 * np.pi * frequency * t) + 0.3 * np.sin(4 * np.pi * frequency * t)
+        note *= np.minimum(1.0, t / 0.005) * np.exp(-t / decay)
+        note *= 0.22 if semitones >= -3 else 0.3
+        at = (int(round(start_beat * beat * rate)) + np.arange(n)) % length
+        np.add.at(out, at, note)
+    return np.clip(out, -1.0, 1.0)
+
+
+def save_wav(path: Path, samples: np.ndarray, rate: int = SOUND_RATE) -> None:
+    """Write 16-bit mono PCM with the standard library: the same bytes on every machine."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    pcm = np.round(np.clip(samples, -1.0, 1.0) * 32767.0).astype("<i2")
+    with wave.open(str(path), "wb") as out:
+        out.setnchannels(1)
+        out.setsampwidth(2)
+        out.setframerate(rate)
+        out.writeframes(pcm.tobytes())
+
+
+def save_ogg(path: Path, samples: np.ndarray, rate: int = SOUND_RATE) -> None:
+    """Write OGG Vorbis at a low quality setting: music for a demo, a few KB a second."""
+    import soundfile  # only the sound assets need it
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    soundfile.write(str(path), samples, rate, format="OGG", subtype="VORBIS", compression_level=0.9)
+
+
+SOUND_FILES: tuple[tuple[str, Callable[[], np.ndarray]], ...] = (
+    ("sounds/pickup.wav", make_pickup_blip),
+    ("sounds/music.ogg", make_music_loop),
+)
+
+
+def generate_sounds(out_dir: Path, progress: Progress | None = print) -> list[Path]:
+    """Write the sounds under ``out_dir``; returns their paths in order."""
+    written: list[Path] = []
+    for relative, produce in SOUND_FILES:
+        path = Path(out_dir) / relative
+        samples = produce()
+        (save_wav if path.suffix == ".wav" else save_ogg)(path, samples)
+        written.append(path)
+        if progress is not None:
+            seconds = len(samples) / SOUND_RATE
+            progress(f"{relative}  {seconds:.2f} s  {path.stat().st_size} bytes")
+    return written
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output directory")
     parser.add_argument("--seed", type=int, default=DEFAULT_SEED, help="random seed")
     args = parser.parse_args(argv)
     start = time.perf_counter()
-    paths = generate_all(args.out, args.seed)
+    paths = generate_all(args.out, args.seed) + generate_sounds(args.out)
     print(f"wrote {len(paths)} files to {args.out} in {time.perf_counter() - start:.1f} s")
     return 0
 

@@ -46,6 +46,8 @@ def load_media() -> tuple[Any, str | None]:
     if type(driver).__name__ == "SilentDriver":
         windows_only = () if sys.platform == "win32" else ("xaudio2", "directsound")
         tried = ", ".join(d for d in pyglet.options.audio if d not in ("silent", *windows_only))
+        if not tried:
+            return None, "pyglet's audio drivers are set to silent only (PYGLET_AUDIO)"
         return None, f"no audio device: pyglet tried {tried} and has only its silent driver"
     return media, None
 

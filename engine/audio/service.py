@@ -97,6 +97,8 @@ class Audio:
     ) -> SoundHandle:
         """Play an effect (decoded once, shared by every play); ``position`` is world xyz."""
         handle = SoundHandle(next(self._ids), source, loop, stream=False)
+        if self._closed:
+            return handle
         clip = self._effect(source)
         if clip is not None:
             self._start(handle, clip.clip, volume, position, min_distance)
@@ -112,6 +114,8 @@ class Audio:
     ) -> SoundHandle:
         """Play music: the file is read as it plays, never decoded whole."""
         handle = SoundHandle(next(self._ids), source, loop, stream=True)
+        if self._closed:
+            return handle
         path = self._find(source)
         if path is None:
             return handle

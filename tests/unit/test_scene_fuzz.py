@@ -85,6 +85,7 @@ REAL_ASSETS = {
     "cubemap": ["cubemaps/sky", "cubemaps/sunset"],
     "heightmap": ["heightmaps/terrain.raw"],
     "model": ["models/crate.glb", "models/rock.obj"],
+    "sound": ["sounds/pickup.wav", "sounds/music.ogg"],
 }
 
 
