@@ -65,3 +65,12 @@ def test_the_reflections_example_loads_with_every_feature_on(tmp_path: Path):
     assert globe["reflection_probe"]["update"] == "once"
     assert scene.entity("render-settings").components["antialiasing"]["samples"] == 4
     assert scene.passes is not None and "reflection_probes" in scene.passes
+
+
+def test_the_sound_example_loads_with_the_projects_sounds(tmp_path: Path):
+    (block,) = [b for b in BLOCKS if "[entities.sound]" in b or "sound = {" in b]
+    scene = load(block, tmp_path)
+    music = scene.entity("music").components["sound"]
+    assert music["stream"] and music["loop"] and music["volume"] == 0.5
+    bell = scene.entity("buoy-bell").components["sound"]
+    assert bell["positional"] and bell["min_distance"] == 15.0 and bell["autoplay"]
