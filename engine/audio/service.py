@@ -45,7 +45,6 @@ class SoundHandle:
 class _Clip:
     path: Path
     clip: Any
-    version: Signature
 
 
 @dataclass(eq=False)
@@ -258,7 +257,7 @@ class Audio:
         if failed is not None and failed == (path, version):
             return None  # still the file that failed: not decoded again, not said again
         try:
-            clip = _Clip(path, self._decode(path), version)
+            clip = _Clip(path, self._decode(path))
         except SoundError as exc:
             self._failed[source] = (path, version)
             self._say(f"{exc}; playing nothing for it")
@@ -286,7 +285,7 @@ class Audio:
             try:
                 if version is None:
                     raise SoundError(f"sound {path} was removed")
-                self._clips[source] = _Clip(path, self._decode(path), version)
+                self._clips[source] = _Clip(path, self._decode(path))
             except (SoundError, OSError) as exc:
                 self._say(f"{exc}; keeping the sound loaded before", once_per=(source, version))
                 continue

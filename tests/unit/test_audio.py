@@ -519,3 +519,15 @@ def test_the_music_loop_joins_without_a_click():
     step = abs(made[0] - made[-1])
     typical = float(np.median(np.abs(np.diff(made))))
     assert step < 20 * typical + 1e-3
+
+
+def test_a_positional_sound_with_no_transform_plays_everywhere_and_says_so_once(
+    world: World, system: SoundSystem, backend: FakeBackend, caplog: pytest.LogCaptureFixture
+):
+    caplog.set_level(logging.WARNING, logger="engine.audio")
+    entity = world.create_entity(Sound("sounds/hum.wav", loop=True, positional=True))
+    system.process()
+    system.process()
+    assert backend.voices[0].position is None and system.handle(entity) is not None
+    (record,) = audio_records(caplog)
+    assert "needs a transform" in record.getMessage() and "sounds/hum.wav" in record.getMessage()
