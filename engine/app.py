@@ -23,6 +23,7 @@ import esper
 import moderngl
 import numpy as np
 
+from engine.audio import Audio, SoundSystem, open_audio
 from engine.camera_controller import WALK, FlyCameraController, set_mode
 from engine.clock import SceneClock
 from engine.components import (
@@ -61,7 +62,7 @@ from engine.scene import Scene
 from engine.scene.loader import SceneLoader
 from engine.screenshots import save_screenshot
 from engine.steps import Contained, step_label
-from engine.systems import engine_system_classes, install_scene_systems
+from engine.systems import LAST, engine_system_classes, install_scene_systems
 from engine.window import WindowOptions, open_window
 from engine.world import World
 
@@ -123,6 +124,7 @@ class _Handles:
     renderer: Renderer | None = None
     presenter: Presenter | None = None
     target: SceneTarget | None = None
+    audio: Audio | None = None
     processors: list[esper.Processor] = field(default_factory=list)
 
 
@@ -386,6 +388,9 @@ class App:
             pipeline = build_app_pipeline(options.passes, self.plugins)
             handles.renderer = Renderer(ctx, handles.resources, pipeline)
             handles.presenter = Presenter(ctx, handles.resources)
+            # A headless run (a script, a test) is silent by design: one info line says so.
+            handles.audio = open_audio(self.assets, enabled=not options.headless)
+            self.context.services.play_sound = handles.audio.play
             self._install_systems()
             self._install_overlay()
             self.controls.attach(window)
@@ -400,6 +405,10 @@ class App:
             self.world.activate()
             esper.remove_processor(type(processor))
         handles.processors.clear()
+        if handles.audio is not None:
+            handles.audio.close()  # every player and source it made
+            handles.audio = None
+            self.context.services.play_sound = None
         if self._overlay_entity is not None:
             self.world.delete_entity(self._overlay_entity)
             self._overlay_entity = self._overlay = self._stats = None
@@ -443,11 +452,15 @@ class App:
         installed = install_scene_systems(self.world, lambda: self.resources, self.plugins.systems)
         for _name, processor in installed:
             self._handles.processors.append(processor)
+        if self._handles.audio is not None and esper.get_processor(SoundSystem) is None:
+            sounds = SoundSystem(self.world, self._handles.audio)
+            self.world.add_processor(sounds, priority=band_priority("before_render", LAST + 1))
+            self._handles.processors.append(sounds)
         self.runner = SystemRunner(
             self.world,
             names={cls: name for name, cls in self.plugins.systems.items()},
             listed=(self.scene.systems or ()) if self.scene is not None else (),
-            engine_owned=engine_system_classes(),
+            engine_owned=(*engine_system_classes(), SoundSystem),
             schema=self.plugins.schema,
         )
         self.context.ground = WorldGround(self.world, self._heightmap)

@@ -131,10 +131,10 @@ def _event(item: Any, where: str) -> ScriptEvent:
 class ScriptPlayer:
     """Feeds a script's events to the app between frames, by the script's own clock.
 
-    Called once a frame before the systems run (``app.add_between_frames``): every
-    event due by the time this frame ends is sent, so an event ``at = 0.5`` at 60 fps is
-    first seen by the systems of frame 31 (the one covering 0.5). A ``tap`` releases one
-    frame after its press, so the press is seen for exactly one frame.
+    Called once a frame before the systems run (``app.add_between_frames``). Frame k
+    covers scene time [(k - 1) dt, k dt); an event at t reaches the first frame that
+    starts at or after t, so a key down at 0 and up at 0.4 is held for exactly 0.4 s of
+    steps. A ``tap`` releases one frame after its press: pressed for exactly one frame.
     """
 
     def __init__(self, script: InputScript, target: Callable[[], Any]) -> None:
@@ -154,10 +154,10 @@ class ScriptPlayer:
         for release in self._release:
             release()
         self._release = []
+        starts = self.frame * self.script.dt + 1e-9  # this frame covers [starts, starts + dt)
         self.frame += 1
-        until = self.frame * self.script.dt + 1e-9
         events = self.script.events
-        while self._next < len(events) and events[self._next].at <= until:
+        while self._next < len(events) and events[self._next].at <= starts:
             self._send(app, controls, events[self._next])
             self._next += 1
 

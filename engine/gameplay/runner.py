@@ -5,8 +5,9 @@ esper keeps the processors in priority order and the stages are priority bands
 the frame context; the ``fixed_update`` stage runs as many fixed steps as scene time
 owes it; commands are applied after every stage; a system that raises is reported by
 ``contain`` and the others still run. A system that declares ``requires`` runs only
-while the world holds one of those components, and one that declares nothing runs only
-when the scene lists it (``[scene] systems``); the engine's own always run.
+while the world holds one of those components (``requires = ()``: in every scene), and
+one that declares nothing runs only when the scene lists it (``[scene] systems``); the
+engine's own always run.
 """
 
 from __future__ import annotations
@@ -95,7 +96,8 @@ class SystemRunner:
                 "([scene] systems): it does not run in this scene",
             )
             return False
-        return any(self.world.component_list(c) for c in self._classes(cls, requires))
+        classes = self._classes(cls, requires)
+        return not requires or any(self.world.component_list(c) for c in classes)
 
     def _classes(self, cls: type, requires: Iterable[Any]) -> list[type]:
         """``requires`` as component classes: scene table names go through the schema."""

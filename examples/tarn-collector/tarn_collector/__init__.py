@@ -1,0 +1,1 @@
+"""tarn-collector: an example game built only on Tarn's documented API."""
