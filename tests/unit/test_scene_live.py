@@ -115,10 +115,13 @@ def test_components_are_added_and_removed_and_runtime_ones_kept(world: World):
 
 
 def test_the_water_flow_keeps_its_texture_matrix(world: World):
-    scene(BASE).instantiate(world)
+    loaded = scene(BASE)
+    loaded.instantiate(world)
     material = world.component(ids(world)["pond"], Material)
     material.texture_matrix = np.diag([3.0, 3.0, 3.0, 1.0]).astype(np.float32)
-    changes = apply_scene(world, scene(BASE))
+    # The flow system's matrix is a value the file did not change: it stays (a three-way
+    # merge needs the file as it was loaded).
+    changes = apply_scene(world, scene(BASE), previous=loaded)
     assert not changes and material.texture_matrix[0, 0] == 3.0
 
 
