@@ -29,10 +29,11 @@ from engine.resources.hot_reload import PROGRAM, HotReloader
 from engine.resources.manager import ResourceManager
 from engine.resources.usage import ResourceKeys, keys_in_use
 from engine.resources.watcher import DEFAULT_DEBOUNCE
+from engine.scene.assets import load_named_assets, named_keys
 from engine.scene.document import Scene
 from engine.scene.loader import SceneLoader
 from engine.scene.reload import SceneReloader
-from engine.scene.runtime import pass_order, preload, require_camera, warn_undrawn
+from engine.scene.runtime import pass_order, require_camera, warn_undrawn
 from engine.world import World
 
 PROBE_SIZE = (64, 36)
@@ -150,6 +151,7 @@ class SceneReloadStep:
     Add it with ``app.add_between_frames(SceneReloadStep(scene, loader))`` after the app
     was made for ``scene``'s world. A new scene's resources are loaded and its pipeline
     built before anything changes, so a missing or broken asset keeps the old scene too.
+    Every asset the new scene names is loaded then, not only those under ``[resources]``.
     ``plugins`` gives the passes a new pass order may name (None: the app's). After a
     good reload, entities the new pass order leaves undrawn are warned about, once each.
     """
@@ -209,8 +211,11 @@ class SceneReloadStep:
         # whichever of these the world no longer names is released.
         old = self.reloader.scene
         self._sweep_among = keys_in_use(app.world) | ResourceKeys.listed(old.resources)
-        self._sweep_among |= ResourceKeys.listed(new.resources)
-        preload(new, app.resources)
+        self._sweep_among |= named_keys(new)
+        # Every asset the new scene names, not only its [resources]: one that exists but
+        # does not load (over the decode budget, truncated, mismatched sky faces, a bad
+        # heightmap or model) refuses the save here, instead of failing inside a frame.
+        load_named_assets(new, app.resources)
         self._pipeline = None
         if new.passes != self.reloader.scene.passes:
             # The app's order: scene passes, then overlays.

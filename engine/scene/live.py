@@ -179,12 +179,12 @@ def _edit(
         kept = STEERED if steered and spec.cls is Camera else ()
         _merge_fields(edit, f"{new.name}.{key}", spec, component, values, was, kept)
     for kind in running:
-        spec = schema.by_type.get(kind)
-        if spec is None or spec.key in new.components:
+        described = schema.by_type.get(kind)
+        if described is None or described.key in new.components:
             continue
-        if old is None or spec.key in old.components:
+        if old is None or described.key in old.components:
             edit.remove.append(kind)
-            edit.fields.append(f"{new.name}.{spec.key}")
+            edit.fields.append(f"{new.name}.{described.key}")
     return edit
 
 
