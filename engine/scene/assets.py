@@ -11,6 +11,7 @@ the schema's asset marks (:class:`~engine.fields.Asset`, ``AssetMap``, ``Optiona
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import PurePosixPath
@@ -21,6 +22,8 @@ from engine.fields import Program
 from engine.resources.manager import ResourceManager
 from engine.resources.usage import ResourceKeys
 from engine.scene.document import Scene
+
+log = logging.getLogger(__name__)
 
 PROGRAM = "program"
 
@@ -101,6 +104,8 @@ def load_named_assets(scene: Scene, resources: ResourceManager) -> int:
         try:
             load(resources, asset.path)
         except Exception as exc:
+            if not isinstance(exc, TarnError):  # not said on purpose: the trace, with -v
+                log.debug("loading %s %r", asset.kind, asset.path, exc_info=exc)
             where = scene.path or scene.name
             raise SceneError(
                 f"{where}: {asset.where}: {asset.kind} {asset.path!r} does not load: "

@@ -216,3 +216,28 @@ def test_loading_the_named_assets_loads_a_models_textures(ctx, tmp_path: Path):
         assert load_named_assets(scene, resources) == 2  # the sky and the model (no program)
         assert resources.model_names() == ["models/crate.glb"]
         assert resources.texture_keys(), "the crate's own textures were not loaded"
+
+
+def test_any_failure_while_loading_is_named_like_the_engines_own(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+):
+    """A decoder's or the allocator's error (not the engine's) still names the scene file,
+    the entity and the field, and refuses the scene with a SceneError."""
+    from engine.errors import SceneError
+    from engine.scene import assets
+
+    def out_of_memory(resources: object, path: str) -> None:
+        raise MemoryError()
+
+    path = tmp_path / "level.toml"
+    path.write_text(LEVEL + textured("textures/rock.png"))
+    scene = SceneLoader([ASSETS], [SHADERS]).load(path)
+    monkeypatch.setitem(assets.LOADERS, "program", lambda resources, name: None)
+    monkeypatch.setitem(assets.LOADERS, "cubemap", lambda resources, name: None)
+    monkeypatch.setitem(assets.LOADERS, "texture", out_of_memory)
+    with pytest.raises(SceneError) as raised:
+        load_named_assets(scene, None)  # type: ignore[arg-type]
+    assert str(raised.value) == (
+        f"{path}: entity 'block': material.textures.u_diffuse: texture 'textures/rock.png' "
+        "does not load: MemoryError"
+    )
