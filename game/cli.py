@@ -1,4 +1,4 @@
-"""The command line: ``python -m game [play|render] ...``."""
+"""The command line: ``python -m game [play|render|pick] ...``."""
 
 from __future__ import annotations
 
@@ -12,13 +12,15 @@ from pathlib import Path
 from types import FrameType
 
 from engine.errors import TarnError
+from engine.queries import RayMask
 from engine.render.debug_views import DEBUG_VIEWS
 from game import demo, paths, play
+from game.pick import CORNER, pick_report
 from game.still import StillOptions, render_still
 
 log = logging.getLogger("game")
 
-COMMANDS = ("play", "render")
+COMMANDS = ("play", "render", "pick")
 # The largest magnitude a number on the command line may have: what the scene format
 # allows (engine.fields.MAX_MAGNITUDE), well inside float32's range.
 MAX_MAGNITUDE = 1e30
@@ -240,7 +242,52 @@ def build_parser() -> argparse.ArgumentParser:
     add_msaa_option(render)
     add_shaders_option(render)
     add_scene_option(render)
+    add_pick_command(sub)
     return parser
+
+
+def parse_pixel(text: str) -> tuple[int, int]:
+    try:
+        x, y = (int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--at needs X,Y (two whole numbers of pixels), got {text!r}"
+        ) from None
+    return x, y
+
+
+def add_pick_command(sub: argparse._SubParsersAction) -> None:
+    pick = sub.add_parser(
+        "pick",
+        help="print the entity drawn at one pixel, its world point and normal",
+        description="Cast the ray through one pixel of a scene's view (as render would draw "
+        "it) and print the entity it hits, the world point and the surface normal, or that "
+        "it hits the sky. Nothing is drawn.",
+    )
+    pick.add_argument(
+        "--at",
+        type=parse_pixel,
+        required=True,
+        metavar="X,Y",
+        help=f"the pixel, {CORNER} as in OpenGL and pyglet's mouse events, y up; an image "
+        "row counted from the top is y = height - 1 - row",
+    )
+    add_size_option(pick, "view size")
+    add_camera_options(pick)
+    pick.add_argument(
+        "--time",
+        type=finite_float,
+        default=0.0,
+        metavar="SECONDS",
+        help="scene time, which sets where swaying models are (default: 0)",
+    )
+    pick.add_argument(
+        "--water",
+        action="store_true",
+        help="stop at water surfaces too (default: see through them to what lies below)",
+    )
+    add_shaders_option(pick)
+    add_scene_option(pick)
 
 
 def add_scene_option(parser: argparse.ArgumentParser) -> None:
@@ -339,6 +386,23 @@ def run_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def run_pick(args: argparse.Namespace) -> int:
+    x, y = args.at
+    width, height = args.size
+    if not (0 <= x < width and 0 <= y < height):
+        raise TarnError(f"--at {x},{y} lies outside the {width}x{height} view ({CORNER})")
+    options = StillOptions(
+        size=args.size,
+        camera_changes=camera_changes(args),
+        scene=args.scene,
+        time=args.time,
+        shader_roots=shader_roots(args),
+    )
+    mask = RayMask.ALL if args.water else RayMask.SOLID
+    print(pick_report(options, x, y, mask))
+    return 0
+
+
 def _terminate(signum: int, frame: FrameType | None) -> None:
     raise Terminated()
 
@@ -384,6 +448,8 @@ def _main(argv: Sequence[str] | None) -> int:
             return run_play(args)
         if args.command == "render":
             return run_render(args)
+        if args.command == "pick":
+            return run_pick(args)
         parser.print_help()
         return 2
     except TarnError as exc:
