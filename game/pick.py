@@ -12,11 +12,14 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 
+import moderngl
+
 from engine.clock import SceneClock
 from engine.headless import create_headless_context
 from engine.plugins import Plugins, discover_plugins
 from engine.queries import Hit, RayMask, entity_label, pick
 from engine.resources.manager import ResourceManager
+from engine.scene import Scene
 from engine.scene.runtime import require_camera
 from engine.systems import install_scene_systems, run_systems_once
 from engine.world import World
@@ -31,7 +34,9 @@ class LoadedScene:
 
     world: World
     resources: ResourceManager
-    ctx: object
+    ctx: moderngl.Context
+    scene: Scene
+    plugins: Plugins
 
 
 @contextmanager
@@ -51,7 +56,7 @@ def loaded_scene(options: StillOptions, plugins: Plugins | None = None) -> Itera
         opened = resources
         systems = install_scene_systems(world, lambda: opened, plugins.systems)
         run_systems_once(world, systems, SceneClock(time=options.time))
-        yield LoadedScene(world, resources, ctx)
+        yield LoadedScene(world, resources, ctx, scene, plugins)
     finally:
         if resources is not None:
             resources.close()

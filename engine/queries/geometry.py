@@ -228,10 +228,33 @@ def nearest_in_waves(
     gives one :class:`LocalHits` row per pair. Returns the hits per ray and which item won.
     """
     best = LocalHits.none(count)
-    best.t[:] = t_max
+    bound = np.array(t_max, dtype=np.float64)  # the hit to beat, ray by ray
     winner = np.full(count, -1, dtype=np.int64)
     if rays.size == 0:
         return best, winner
+    order = np.lexsort((entry, rays))
+    rays, items, entry = rays[order], items[order], entry[order]
+    new_ray = np.ones(rays.size, dtype=bool)
+    new_ray[1:] = rays[1:] != rays[:-1]
+    starts = np.flatnonzero(new_ray)
+    rank = np.arange(rays.size) - np.repeat(starts, np.diff(np.append(starts, rays.size)))
+    low, high, top = 0, FIRST_WAVE, int(rank.max())
+    while low <= top:
+        pick = np.flatnonzero((rank >= low) & (rank < high) & (entry <= bound[rays]))
+        low, high = high, high * WAVE_GROWTH
+        if pick.size == 0:
+            continue
+        r, k = rays[pick], items[pick]
+        hits = test(r, k, bound[r])
+        t, index = nearest_per_ray(r, hits.t, count)
+        won = np.flatnonzero((index >= 0) & (t < best.t))
+        p = index[won]
+        bound[won] = best.t[won] = t[won]
+        best.item[won] = hits.item[p]
+        best.normal[won] = hits.normal[p]
+        best.front[won] = hits.front[p]
+        winner[won] = k[p]
+    return best, winner
     order = np.lexsort((entry, rays))
     rays, items, entry = rays[order], items[order], entry[order]
     new_ray = np.ones(rays.size, dtype=bool)
