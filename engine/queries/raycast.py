@@ -210,7 +210,7 @@ class _Instances:
 
     entity: np.ndarray
     rows: np.ndarray
-    geometry: np.ndarray  # index into RayScene.geometries
+    geometry: np.ndarray  # index into RayScene.geometries (and meshes)
     lows: np.ndarray  # world boxes as columns, (3, n)
     highs: np.ndarray
     tree: BoxTree | None
@@ -225,21 +225,43 @@ class _Instances:
         return all_pairs(rays, self.lows, self.highs)
 
 
+class _Changes(dict[int, object]):
+    """The meshes assigned to since the last look, equal only to itself: a mesh's watcher
+    list holds the passes' change sets too, and ``in`` / ``remove`` must find this one."""
+
+    def __eq__(self, other: object) -> bool:
+        return self is other
+
+
+@dataclass
+class _Members:
+    """One kind of target's entities as arrays, remade only on a structural change."""
+
+    entity: np.ndarray
+    rows: np.ndarray  # transform store rows
+    mesh: np.ndarray  # index into RayScene.meshes (and geometries)
+
+
 class RayScene:
-    """A world's targets for rays, rebuilt from the world only where something changed."""
+    """A world's targets for rays, rebuilt from the world only where something changed.
+
+    A structural change (an entity or component added or removed, a mesh assigned to)
+    regathers the entities; a moved transform only recomputes the world boxes and refits
+    the trees in their old order (no sort); a replaced model file rebuilds its geometry.
+    """
 
     def __init__(self, world: World) -> None:
         self.world = world
         self.source: GeometrySource | None = None
         self.cache = GeometryCache()
-        self.geometries: list[Geometry | None] = []
+        self.meshes: list[Mesh] = []  # one per distinct mesh key
+        self.geometries: list[Geometry | None] = []  # the same order
         self._seen: tuple[object, ...] = ()
         self._tick = -1
-        self._changes: dict[int, object] = {}  # meshes assigned to since the last rebuild
-        self._watched: list[Mesh] = []
+        self._changes = _Changes()
+        self._watched: dict[int, Mesh] = {}
+        self._members: dict[RayMask, _Members] = {}
         self._groups: dict[RayMask, _Instances] = {}
-        self._members: dict[RayMask, list[tuple[int, Transform, Mesh]]] = {}
-        self._meshes: list[Mesh] = []  # one per distinct mesh key, as geometries are
 
     def cast(
         self,
@@ -284,87 +306,88 @@ class RayScene:
             self._seen = seen
             self._changes.clear()
             self._collect(seen)
-            self._build(store.tick)
+            self._place(store, refit=False)
         elif store.tick != self._tick or self._sources_changed():
-            self._build(store.tick)
+            self._place(store, refit=True)
 
     def _collect(self, seen: tuple[list, list, list]) -> None:
         """Sort the mesh entities into terrain, water and meshes; watch their meshes."""
         terrains = {entity for entity, _ in seen[1]}
         waters = {entity for entity, _ in seen[2]}
-        members: dict[RayMask, list[tuple[int, Transform, Mesh]]] = {
-            RayMask.TERRAIN: [],
-            RayMask.WATER: [],
-            RayMask.MESHES: [],
+        store = self.world.transforms
+        index: dict[str, int] = {}
+        meshes: list[Mesh] = []
+        lists: dict[RayMask, tuple[list[int], list[int], list[int]]] = {
+            bit: ([], [], []) for bit in (RayMask.TERRAIN, RayMask.WATER, RayMask.MESHES)
         }
-        for mesh in self._watched:
-            watchers = mesh.__dict__.get("_watchers", [])
-            if self._changes in watchers:
-                watchers.remove(self._changes)
-        self._watched = []
+        current: dict[int, Mesh] = {}
         for entity, (transform, mesh, _material) in seen[0]:
-            bit = (
-                RayMask.TERRAIN
-                if entity in terrains
-                else RayMask.WATER
-                if entity in waters
-                else RayMask.MESHES
-            )
-            members[bit].append((entity, transform, mesh))
-            watchers = mesh.__dict__.setdefault("_watchers", [])
-            if self._changes not in watchers:
-                watchers.append(self._changes)
-                self._watched.append(mesh)
-        self._members = members
-        unique: dict[str, Mesh] = {}
-        for group in members.values():
-            for _, _, mesh in group:
-                unique.setdefault(mesh_key(mesh), mesh)
-        self._meshes = list(unique.values())
+            bit = RayMask.MESHES
+            if entity in terrains:
+                bit = RayMask.TERRAIN
+            elif entity in waters:
+                bit = RayMask.WATER
+            key = mesh_key(mesh)
+            k = index.get(key)
+            if k is None:
+                k = index[key] = len(meshes)
+                meshes.append(mesh)
+            entities, rows, kinds = lists[bit]
+            entities.append(entity)
+            rows.append(store.adopt(transform))
+            kinds.append(k)
+            current[id(mesh)] = mesh
+        self._watch(current)
+        self.meshes = meshes
+        self._members = {
+            bit: _Members(*(np.array(values, dtype=np.int64) for values in arrays))
+            for bit, arrays in lists.items()
+        }
+
+    def _watch(self, current: dict[int, Mesh]) -> None:
+        """Hear about ``mesh.kind = ...`` on every mesh a ray may hit, and on no other."""
+        for key, mesh in self._watched.items():
+            if key not in current:
+                watchers = mesh.__dict__.get("_watchers", [])
+                if self._changes in watchers:
+                    watchers.remove(self._changes)
+        for key, mesh in current.items():
+            if key not in self._watched:
+                mesh.__dict__.setdefault("_watchers", []).append(self._changes)
+        self._watched = current
 
     def _sources_changed(self) -> bool:
         """True when a file a geometry came from was replaced (a model hot-reloaded)."""
         return any(
             self.cache.get(mesh, self.source) is not geometry
-            for mesh, geometry in zip(self._meshes, self.geometries, strict=True)
+            for mesh, geometry in zip(self.meshes, self.geometries, strict=True)
             if mesh.kind in ("heightmap", "model")
         )
 
-    def _build(self, tick: int) -> None:
+    def _place(self, store: TransformStore, refit: bool) -> None:
         """World boxes and trees for every kind of target, from the store's matrices."""
-        self._tick = tick
-        index = {mesh_key(m): k for k, m in enumerate(self._meshes)}
-        self.geometries = [self.cache.get(m, self.source) for m in self._meshes]
-        store = self.world.transforms
-        self._groups = {}
+        self._tick = store.tick
+        self.geometries = [self.cache.get(m, self.source) for m in self.meshes]
+        usable = np.array([g is not None for g in self.geometries] + [False], dtype=bool)
+        boxes = [_box(g) for g in self.geometries] or [(np.zeros(3), np.zeros(3))]
+        local_low = np.array([low for low, _ in boxes])
+        local_high = np.array([high for _, high in boxes])
+        groups: dict[RayMask, _Instances] = {}
         for bit, members in self._members.items():
-            group = self._instances(members, index, store)
-            if group is not None:
-                self._groups[bit] = group
-
-    def _instances(
-        self,
-        members: list[tuple[int, Transform, Mesh]],
-        index: dict[str, int],
-        store: TransformStore,
-    ) -> _Instances | None:
-        geometry = np.array([index[mesh_key(m)] for _, _, m in members], dtype=np.int64)
-        rows = np.array([store.adopt(t) for _, t, _ in members], dtype=np.int64)
-        entity = np.array([e for e, _, _ in members], dtype=np.int64)
-        usable = np.array([self.geometries[g] is not None for g in geometry], dtype=bool)
-        if not usable.any():
-            return None
-        geometry, rows, entity = geometry[usable], rows[usable], entity[usable]
-        local_low = np.array([_box(g)[0] for g in self.geometries])[geometry]
-        local_high = np.array([_box(g)[1] for g in self.geometries])[geometry]
-        matrices = store.world_rows[rows].astype(np.float64)
-        centre = (local_low + local_high) / 2.0
-        extent = (local_high - local_low) / 2.0
-        world_centre = np.einsum("nij,nj->ni", matrices[:, :, :3], centre) + matrices[:, :, 3]
-        world_extent = np.einsum("nij,nj->ni", np.abs(matrices[:, :, :3]), extent)
-        lows, highs = world_centre - world_extent, world_centre + world_extent
-        tree = BoxTree.build(lows, highs) if len(entity) >= BRUTE_FORCE_INSTANCES else None
-        return _Instances(entity, rows, geometry, lows.T.copy(), highs.T.copy(), tree)
+            keep = usable[members.mesh]
+            if not keep.any():
+                continue
+            entity, rows, mesh = members.entity[keep], members.rows[keep], members.mesh[keep]
+            lows, highs = _world_boxes(store, rows, local_low[mesh], local_high[mesh])
+            tree = None
+            if len(entity) >= BRUTE_FORCE_INSTANCES:
+                old = self._groups.get(bit)
+                order = None
+                if refit and old is not None and old.tree is not None:
+                    order = old.tree.order if old.tree.count == len(entity) else None
+                tree = BoxTree.build(lows, highs, order)
+            groups[bit] = _Instances(entity, rows, mesh, lows.T.copy(), highs.T.copy(), tree)
+        self._groups = groups
 
     # ---- casting -----------------------------------------------------------------------
 
@@ -446,6 +469,17 @@ class RayScene:
             front=best.front & hit,
             triangle=np.where(hit, best.item, -1),
         )
+
+
+def _world_boxes(
+    store: TransformStore, rows: np.ndarray, low: np.ndarray, high: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """World axis-aligned boxes of local boxes (n, 3) under the rows' world matrices."""
+    matrices = store.world_rows[rows].astype(np.float64)
+    centre, extent = (low + high) / 2.0, (high - low) / 2.0
+    world_centre = np.einsum("nij,nj->ni", matrices[:, :, :3], centre) + matrices[:, :, 3]
+    world_extent = np.einsum("nij,nj->ni", np.abs(matrices[:, :, :3]), extent)
+    return world_centre - world_extent, world_centre + world_extent
 
 
 def _box(geometry: Geometry | None) -> tuple[np.ndarray, np.ndarray]:
