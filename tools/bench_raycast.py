@@ -144,7 +144,7 @@ def table(results: dict[str, dict[str, float]]) -> str:
         for key, value in figures.items():
             unit = "" if key.endswith("hit") else " ms"
             shown = f"{value:.0%}" if key.endswith("hit") else f"{value:.3f}"
-            label = key if key.endswith("hit") or not key[0].isdigit() else f"{key} rays"
+            label = f"{key} rays" if key.isdigit() else key
             lines.append(f"{target:<16} {label:<34} {shown:>10}{unit}")
     return "\n".join(lines)
 

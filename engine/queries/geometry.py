@@ -19,7 +19,13 @@ import numpy as np
 from engine.components import Mesh
 from engine.errors import TarnError
 from engine.queries.boxtree import BoxTree, Rays, all_pairs, grid_order
-from engine.queries.triangles import PAIR_CHUNK, nearest_per_ray, ray_triangles, strip_to_triangles
+from engine.queries.triangles import (
+    PAIR_CHUNK,
+    cross,
+    nearest_per_ray,
+    ray_triangles,
+    strip_to_triangles,
+)
 from engine.resources import images, meshes
 from engine.resources.finder import AssetFinder
 from engine.resources.models import load_model
@@ -144,6 +150,7 @@ class HeightfieldGeometry:
 
     heights: np.ndarray  # (rows, cols) mesh units, float32 as drawn
     cell_size: float
+    vertices: np.ndarray  # (rows * cols, 3) float64: the drawn float32 positions, widened
     low: np.ndarray
     high: np.ndarray
     tree: BoxTree
@@ -166,7 +173,12 @@ class HeightfieldGeometry:
         tree = BoxTree.build(lows, highs, grid_order(rows - 1, cols - 1))
         low = np.array([0.0, float(h.min()), 0.0])
         high = np.array([(cols - 1) * cell, float(h.max()), (rows - 1) * cell])
-        return cls(h, cell, low, high, tree)
+        # As meshes.heightmap lays them: float32 products, so the very drawn positions.
+        vertices = np.empty((rows, cols, 3), dtype=np.float32)
+        vertices[..., 0] = np.arange(cols, dtype=np.float32)[None, :] * np.float32(cell_size)
+        vertices[..., 1] = h
+        vertices[..., 2] = np.arange(rows, dtype=np.float32)[:, None] * np.float32(cell_size)
+        return cls(h, cell, vertices.reshape(-1, 3).astype(np.float64), low, high, tree)
 
     def intersect(
         self, origins: np.ndarray, directions: np.ndarray, t_max: np.ndarray, back_faces: bool
@@ -175,32 +187,39 @@ class HeightfieldGeometry:
 
         def test(r: np.ndarray, k: np.ndarray, limit: np.ndarray) -> LocalHits:
             """Both triangles of each cell; the nearer one answers for the cell."""
-            o, d = origins[r], directions[r]
-            first = triangle_pairs(o, d, limit, back_faces, self._corners, 2 * k)
-            first.take(triangle_pairs(o, d, limit, back_faces, self._corners, 2 * k + 1))
+            both = np.concatenate([r, r])
+            hits = triangle_pairs(
+                origins[both],
+                directions[both],
+                np.concatenate([limit, limit]),
+                back_faces,
+                self._corners,
+                np.concatenate([2 * k, 2 * k + 1]),
+            )
+            first, second = _halves(hits)
+            first.take(second)
             return first
 
         return nearest_in_waves(rays, cells, entry, len(origins), t_max, test)[0]
 
     def _corners(self, items: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Triangle ``2c`` is (i,j), (i+1,j), (i+1,j+1); ``2c+1`` is (i+1,j+1), (i,j+1), (i,j)."""
-        h = self.heights
-        cols = h.shape[1]
+        cols = self.heights.shape[1]
         cell, second = np.divmod(items, 2)
         i, j = np.divmod(cell, cols - 1)
-        first = second == 0
-        # corners as (row, column) offsets from (i, j), per triangle
-        ai, aj = np.where(first, 0, 1), np.where(first, 0, 1)
-        bi, bj = np.where(first, 1, 0), np.where(first, 0, 1)
-        ci, cj = np.where(first, 1, 0), np.where(first, 1, 0)
-        v0, v1, v2 = (self._vertex(i + di, j + dj) for di, dj in ((ai, aj), (bi, bj), (ci, cj)))
-        return v0, v1 - v0, v2 - v0
+        a = i * cols + j  # vertex (i, j); the others are a step down (+cols) or across (+1)
+        v0 = np.where(second == 0, a, a + cols + 1)
+        v1 = np.where(second == 0, a + cols, a + 1)
+        v2 = np.where(second == 0, a + cols + 1, a)
+        p0 = self.vertices[v0]
+        return p0, self.vertices[v1] - p0, self.vertices[v2] - p0
 
-    def _vertex(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
-        cell = np.float32(self.cell_size)
-        x = (j.astype(np.float32) * cell).astype(np.float64)
-        z = (i.astype(np.float32) * cell).astype(np.float64)
-        return np.stack([x, self.heights[i, j].astype(np.float64), z], axis=1)
+
+def _halves(hits: LocalHits) -> tuple[LocalHits, LocalHits]:
+    half = len(hits.t) // 2
+    first = LocalHits(hits.t[:half], hits.item[:half], hits.normal[:half], hits.front[:half])
+    second = LocalHits(hits.t[half:], hits.item[half:], hits.normal[half:], hits.front[half:])
+    return first, second
 
 
 Geometry = TriangleGeometry | HeightfieldGeometry
@@ -297,7 +316,7 @@ def triangle_pairs(
         hits = ray_triangles(origins[part], directions[part], v0, e1, e2, t_max[part], back_faces)
         out.t[part] = hits.t
         out.item[part] = triangles[part]
-        out.normal[part] = np.cross(e1, e2)
+        out.normal[part] = cross(e1, e2)
         out.front[part] = hits.front
     return out
 

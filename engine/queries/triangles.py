@@ -27,6 +27,16 @@ class PairHits:
     front: np.ndarray
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (n, 3) arrays: ``np.cross`` spends more on moving axes
+    about than on the arithmetic for the short batches a single ray makes."""
+    out = np.empty_like(a)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
+
+
 def ray_triangles(
     origins: np.ndarray,
     directions: np.ndarray,
@@ -41,14 +51,14 @@ def ray_triangles(
     ``t`` is in units of each ray's own direction (not normalised: an affine map of a
     ray and a triangle keeps ``t``, which is what lets a mesh be tested in its own space).
     """
-    pvec = np.cross(directions, e2)
+    pvec = cross(directions, e2)
     det = np.einsum("ij,ij->i", e1, pvec)
     # A ray in a triangle's plane (det 0) gives inf or NaN below; the det test drops it.
     with np.errstate(divide="ignore", invalid="ignore"):
         inv = 1.0 / det
         tvec = origins - v0
         u = np.einsum("ij,ij->i", tvec, pvec) * inv
-        qvec = np.cross(tvec, e1)
+        qvec = cross(tvec, e1)
         v = np.einsum("ij,ij->i", directions, qvec) * inv
         t = np.einsum("ij,ij->i", e2, qvec) * inv
         scale = np.einsum("ij,ij->i", e1, e1) * np.einsum("ij,ij->i", directions, directions)

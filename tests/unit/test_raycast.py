@@ -20,7 +20,7 @@ from engine.queries.triangles import ray_triangles
 from engine.resources import meshes
 from engine.resources.finder import AssetFinder
 from engine.world import World
-from tests.conftest import ASSETS
+from tests.conftest import ASSETS, REPO
 
 
 class Heights:
@@ -383,3 +383,20 @@ def test_the_centre_pixel_looks_along_the_camera(world):
     _, direction = pixel_ray(camera, 99.5, 49.5, (200, 100))
     np.testing.assert_allclose(direction, math3d.forward_vector(30.0, 10.0), atol=1e-6)
     assert math.isclose(np.linalg.norm(direction), 1.0)
+
+
+def test_the_authoring_example_runs_as_written(monkeypatch, capsys):
+    doc = (REPO / "docs" / "authoring.md").read_text()
+    section = doc[doc.index("### Raycasts and picking") :]
+    code = section[section.index("```python") + len("```python") : section.index("```\n\n")]
+    monkeypatch.chdir(REPO)
+    names: dict[str, object] = {}
+    exec(compile(code, "docs/authoring.md", "exec"), names)
+    world = names["world"]
+    try:
+        assert names["hit"].kind == "terrain" and capsys.readouterr().out.startswith("terrain")
+        assert names["wet"] is not None and names["wet"].kind == "water"
+        assert names["hits"].hit.all()
+        assert names["under_mouse"] is not None and names["under_mouse"].kind == "terrain"
+    finally:
+        world.delete()
