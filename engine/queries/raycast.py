@@ -5,9 +5,10 @@ them; both are plain functions of the world, so systems, tools and tests call th
 same way. Per call, in numpy:
 
 1. the world's transform store is synced (a no-op when nothing moved);
-2. each kind of target (terrain, water, meshes) keeps its instances' world boxes in a
-   :class:`~engine.queries.boxtree.BoxTree`, rebuilt only when an entity, mesh or
-   transform changed: a ray meets only the instances whose boxes it crosses;
+2. each kind of target (terrain, water, meshes: every entity with a transform, mesh and
+   material, as the passes draw them) keeps its instances' world boxes in a
+   :class:`~engine.queries.boxtree.BoxTree`, regathered when entities come or go,
+   refitted when transforms moved: a ray meets only the instances whose boxes it crosses;
 3. each candidate ray is carried into the instance's own space (the inverse of its world
    matrix, parents included) and tested exactly against the mesh's triangles, which are
    built once per mesh and shared (:mod:`engine.queries.geometry`).
@@ -135,7 +136,8 @@ def raycast(
 
     ``geometry`` reads heightmap and model meshes (the ``ResourceManager``); once given it
     is remembered for the world. ``exclude`` lists entities to see through (a player's
-    own body); ``back_faces`` False lets a ray leave a closed mesh it starts inside.
+    own body; a model's parts with it); ``back_faces`` False lets a ray leave a closed
+    mesh it starts inside.
     """
     hits = raycast_many(
         world,
@@ -180,7 +182,17 @@ def raycast_many(
     scene = ray_scene(world)
     if geometry is not None:
         scene.source = geometry
-    return scene.cast(origins, directions, limit, RayMask(mask), exclude, back_faces)
+    skip = with_model_parts(world, exclude)
+    return scene.cast(origins, directions, limit, RayMask(mask), skip, back_faces)
+
+
+def with_model_parts(world: World, entities: Collection[int]) -> set[int]:
+    """``entities`` and the parts of any models among them: a model is drawn by its parts
+    (entities of their own), so seeing through a model means seeing through those."""
+    chosen = set(entities)
+    if chosen:
+        chosen.update(e for e, part in world.component_list(ModelPart) if part.owner in chosen)
+    return chosen
 
 
 def ray_scene(world: World) -> RayScene:

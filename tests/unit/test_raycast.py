@@ -10,10 +10,20 @@ import numpy as np
 import pytest
 
 from engine import math3d
-from engine.components import Camera, Material, Mesh, Name, Parent, Terrain, Transform, Water
+from engine.components import (
+    Camera,
+    Material,
+    Mesh,
+    ModelPart,
+    Name,
+    Parent,
+    Terrain,
+    Transform,
+    Water,
+)
 from engine.errors import TarnError
 from engine.hierarchy import HierarchySystem
-from engine.queries import FileGeometry, RayMask, pixel_ray, raycast, raycast_many
+from engine.queries import FileGeometry, RayMask, entity_label, pixel_ray, raycast, raycast_many
 from engine.queries.geometry import TriangleGeometry
 from engine.queries.raycast import ray_scene
 from engine.queries.triangles import ray_triangles
@@ -400,3 +410,14 @@ def test_the_authoring_example_runs_as_written(monkeypatch, capsys):
         assert names["under_mouse"] is not None and names["under_mouse"].kind == "terrain"
     finally:
         world.delete()
+
+
+def test_a_model_part_is_named_by_its_model_and_seen_through_with_it(world):
+    owner = world.create_entity(Name("boat"), Transform())
+    part = world.create_entity(
+        Transform(), Mesh("cube"), Material("lit"), ModelPart(owner=owner, parent=owner, node=3)
+    )
+    hit = raycast(world, (0, 5, 0), (0, -1, 0))
+    assert hit is not None and hit.entity == part and hit.node == 3
+    assert entity_label(world, part) == "boat (model node 3)"
+    assert raycast(world, (0, 5, 0), (0, -1, 0), exclude=[owner]) is None
