@@ -421,3 +421,12 @@ def test_a_model_part_is_named_by_its_model_and_seen_through_with_it(world):
     assert hit is not None and hit.entity == part and hit.node == 3
     assert entity_label(world, part) == "boat (model node 3)"
     assert raycast(world, (0, 5, 0), (0, -1, 0), exclude=[owner]) is None
+
+
+def test_the_benchmark_runs_and_its_table_names_every_figure():
+    from tools.bench_raycast import bench_cubes, bench_terrain, table
+
+    results = {"terrain": bench_terrain(1, (1, 10)), "cubes": bench_cubes(200, 1, (100,))}
+    assert results["cubes"]["100 hit"] > 0 and results["terrain"]["10"] > 0
+    text = table(results)
+    assert "100 rays" in text and "1 after 10% moved" in text and "baseline" in text
