@@ -38,7 +38,7 @@ from engine.components import (
 from engine.controls import HELP_LINES, Controls
 from engine.errors import TarnError
 from engine.gameplay.commands import Commands
-from engine.gameplay.context import FrameContext, Services
+from engine.gameplay.context import Clicked, FrameContext, Services
 from engine.gameplay.events import Events
 from engine.gameplay.ground import WorldGround
 from engine.gameplay.runner import SystemRunner
@@ -292,6 +292,10 @@ class App:
         self.runner.listed = set(scene.systems or ())
         self.context.fixed_timestep = scene.fixed_timestep
 
+    def _view_size(self) -> tuple[int, int]:
+        """Pixels of the view a pick is in: the window's, as the mouse reports them."""
+        return (int(self.window.width), int(self.window.height))
+
     def _build_entity(self, prefab: str | None, name: str, tables: Any) -> list[Any]:
         """A spawned entity's components, checked as the scene file's would be."""
         if self.scene is None:
@@ -391,6 +395,8 @@ class App:
             # A headless run (a script, a test) is silent by design: one info line says so.
             handles.audio = open_audio(self.assets, enabled=not options.headless)
             self.context.services.play_sound = handles.audio.play
+            self.context.services.geometry = handles.resources
+            self.context.services.view_size = self._view_size
             self._install_systems()
             self._install_overlay()
             self.controls.attach(window)
@@ -574,8 +580,21 @@ class App:
         self.context.frame = self.frames
         if self.context.ground is not None:
             self.context.ground.refresh()
+        self._send_clicks()
         self.runner.run(self.context, self.contain)
         self.events.next_frame()
+
+    def _send_clicks(self) -> None:
+        """A click this frame becomes a :class:`Clicked` event with what is under it (a
+        pointer game's clicks; with mouse-look the pointer is the view's centre)."""
+        for name in self.input.keys_pressed:
+            if not name.startswith("mouse:"):
+                continue
+            x, y = self.input.mouse_x, self.input.mouse_y
+            if self.input.captured:
+                x, y = self.window.width / 2.0, self.window.height / 2.0
+            hit = self.context.pick(x, y)
+            self.events.send(Clicked(name.removeprefix("mouse:"), x, y, hit))
 
     def samples(self) -> int:
         """Samples a pixel the next frame gets (``--msaa``, the scene's, or the default)."""

@@ -6,8 +6,8 @@ spawns prefabs, sends events and asks the world questions through one documented
 """
 
 from engine.gameplay.commands import Commands, Spawned
-from engine.gameplay.context import FrameContext
+from engine.gameplay.context import Clicked, FrameContext
 from engine.gameplay.events import Events
 from engine.gameplay.stages import STAGES
 
-__all__ = ["STAGES", "Commands", "Events", "FrameContext", "Spawned"]
+__all__ = ["STAGES", "Clicked", "Commands", "Events", "FrameContext", "Spawned"]

@@ -17,11 +17,13 @@ written for ``process(clock)`` keeps working. What a game needs beyond time:
             ctx.spawn("crate", transform={"position": [0, 40, 0]})
 
 Commands are applied after the stage; events live until the end of the next frame.
+A click in the window is a :class:`Clicked` event naming what is under the pointer.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Hashable
+import math
+from collections.abc import Callable, Collection, Hashable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
@@ -32,9 +34,20 @@ from engine.gameplay.commands import Commands, Spawned
 from engine.gameplay.events import Events
 from engine.gameplay.ground import WorldGround
 from engine.input import InputState
+from engine.queries import Hit, RayMask, pick, raycast
 from engine.world import World
 
 E = TypeVar("E")
+
+
+@dataclass(frozen=True)
+class Clicked:
+    """A mouse button went down over the window: what it is over (``hit`` None: sky)."""
+
+    button: str
+    x: float
+    y: float
+    hit: Hit | None
 
 
 @dataclass
@@ -46,6 +59,8 @@ class Services:
     quit: Callable[[], None] | None = None
     load_scene: Callable[[Path], None] | None = None
     play_sound: Callable[..., Any] | None = None
+    geometry: Any = None  # what raycasts read heightmaps and models from (the resources)
+    view_size: Callable[[], tuple[int, int]] | None = None  # the window's pixels, for pick
 
 
 @dataclass
@@ -112,6 +127,36 @@ class FrameContext:
     def read(self, event_type: type[E]) -> list[E]:
         """Events of ``event_type`` this system has not read yet."""
         return self.events.read(event_type, self.system)
+
+    def raycast(
+        self,
+        origin: Any,
+        direction: Any,
+        max_distance: float = math.inf,
+        mask: RayMask = RayMask.SOLID,
+        exclude: Collection[int] = (),
+    ) -> Hit | None:
+        """What a ray hits first (:func:`engine.queries.raycast`): terrain, meshes, model
+        parts, and water if ``mask`` says so; None if nothing within ``max_distance``."""
+        return raycast(
+            self.world,
+            origin,
+            direction,
+            max_distance,
+            mask,
+            geometry=self.services.geometry,
+            exclude=exclude,
+        )
+
+    def pick(
+        self, x: float, y: float, mask: RayMask = RayMask.SOLID, exclude: Collection[int] = ()
+    ) -> Hit | None:
+        """What the active camera shows at window pixel (x, y) (0, 0 bottom-left, as the
+        mouse reports it); None for the sky or where there is no view."""
+        if self.services.view_size is None:
+            return None
+        size = self.services.view_size()
+        return pick(self.world, x, y, size, mask, geometry=self.services.geometry, exclude=exclude)
 
     # ---- the app ---------------------------------------------------------------------
 

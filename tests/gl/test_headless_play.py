@@ -17,6 +17,7 @@ from PIL import Image
 
 from engine.app import App, AppOptions
 from engine.components import Camera
+from engine.gameplay import Clicked
 from engine.input_script import InputScript, ScreenshotsAt, ScriptPlayer
 from engine.plugins import discover_plugins
 from engine.world import World
@@ -154,3 +155,45 @@ def test_a_system_spawns_a_prefab_and_its_despawn_releases_what_nothing_else_use
     picture = np.asarray(Image.open(tmp_path / "ball.png")).astype(int)
     centre = picture[20:34, 40:56]
     assert centre.std() > 3 or abs(centre.mean() - picture[:8].mean()) > 10  # the ball shows
+
+
+class ClickLog(esper.Processor):
+    requires = ()
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.clicks: list = []
+
+    def process(self, ctx) -> None:
+        self.clicks += ctx.read(Clicked)
+
+
+def test_a_click_is_an_event_naming_what_is_under_the_pointer(tmp_path: Path):
+    script = """
+fps = 30
+[[events]]
+at = 0.1
+mouse = [48, 10]
+[[events]]
+at = 0.1
+click = "left"
+[[events]]
+at = 0.2
+mouse = [48, 53]
+[[events]]
+at = 0.2
+click = "right"
+"""
+    app = scripted_app(tmp_path, script, frames=10)
+    camera = next(c for _, c in app.world.query_component(Camera) if c.active)
+    camera.controller, camera.mouse, camera.pitch = "none", "pointer", -20.0
+    log = ClickLog()
+    app.world.add_processor(log, priority=25_000)
+    try:
+        assert app.run() == 0
+    finally:
+        app.world.delete()
+    assert [c.button for c in log.clicks] == ["left", "right"]
+    low, high = log.clicks
+    assert low.hit is not None and low.hit.kind == "terrain"  # low in the view
+    assert high.hit is None  # the sky, at the top edge

@@ -20,7 +20,7 @@ from engine.gameplay.ground import WorldGround
 from engine.gameplay.runner import SystemRunner
 from engine.gameplay.stages import band_priority, stage_of_priority
 from engine.input import InputState
-from engine.input_map import InputMap, parse_bindings
+from engine.input_map import parse_bindings
 from engine.scene.loader import SceneLoader
 from engine.systems import install_systems
 from engine.world import World
