@@ -527,6 +527,79 @@ class Prefab:
     name: str
 
 
+# Where a HUD block sits on the screen, and how its lines line up inside it.
+Anchor: TypeAlias = Literal[
+    "top_left",
+    "top",
+    "top_right",
+    "left",
+    "centre",
+    "right",
+    "bottom_left",
+    "bottom",
+    "bottom_right",
+]
+Align: TypeAlias = Literal["left", "centre", "right"]
+Points = Annotated[float, Range(0.0, 100000.0)]
+Offset2 = Annotated[
+    tuple[float, float],
+    Range(-100000.0, 100000.0),
+    Doc("points from the anchor: +x right, +y down"),
+]
+
+
+@dataclass
+class ScreenText:
+    """A string drawn over the picture by the ``hud`` pass (a score, a timer, a prompt).
+
+    Sizes are in points (window points; the pass multiplies by the overlay's pixel
+    ratio), so text keeps its size on HiDPI screens; the block sits at ``anchor`` of the
+    screen, moved by ``offset``, and follows a resize. ``font`` None is a system sans
+    font found by fontconfig; otherwise a .ttf/.otf file under the asset roots. Set
+    ``value`` every frame if you like: glyphs are baked once per font and pixel size.
+    """
+
+    value: Annotated[str, Doc("the text; a newline starts a new line")] = ""
+    anchor: Annotated[Anchor, Doc("the screen point the block is placed against")] = "top_left"
+    offset: Offset2 = (0.0, 0.0)
+    size: Annotated[float, Range(1.0, 1000.0), Doc("line height of the font, in points")] = 16.0
+    colour: Colour4 = (1.0, 1.0, 1.0, 1.0)
+    font: Annotated[str | None, OptionalAsset("font"), Doc("a .ttf/.otf file; none: system")] = None
+    align: Annotated[Align, Doc("how lines of different widths line up in the block")] = "left"
+    wrap: Annotated[Points, Doc("wrap lines at this width in points; 0 = never")] = 0.0
+    visible: bool = True
+
+    def __post_init__(self) -> None:
+        self.colour = _floats4(self.colour)
+        self.offset = (float(self.offset[0]), float(self.offset[1]))
+
+
+@dataclass
+class ScreenImage:
+    """An image (an icon, a crosshair) drawn over the picture by the ``hud`` pass.
+
+    ``texture`` goes through the resource manager like a material's; ``size`` is in
+    points, ``(0, 0)`` meaning the image's own size in pixels as points; ``tint``
+    multiplies its colours. Images are drawn under the HUD's text.
+    """
+
+    texture: Annotated[str, Asset("texture")]
+    anchor: Annotated[Anchor, Doc("the screen point the image is placed against")] = "top_left"
+    offset: Offset2 = (0.0, 0.0)
+    size: Annotated[
+        tuple[float, float],
+        Range(0.0, 100000.0),
+        Doc("width and height in points; 0, 0: the image's own size"),
+    ] = (0.0, 0.0)
+    tint: Colour4 = (1.0, 1.0, 1.0, 1.0)
+    visible: bool = True
+
+    def __post_init__(self) -> None:
+        self.tint = _floats4(self.tint)
+        self.offset = (float(self.offset[0]), float(self.offset[1]))
+        self.size = (float(self.size[0]), float(self.size[1]))
+
+
 @dataclass
 class FlyCamera:
     """Lets the fly-camera controller drive this entity's Camera.

@@ -315,6 +315,7 @@ ASSET_WORDS = {
     "cubemap": "a cube-map folder (six faces, or a cubemap.toml naming them)",
     "heightmap": "a heightmap file (.raw or grayscale .png)",
     "model": "a model file (.gltf, .glb or .obj)",
+    "font": "a font file (.ttf or .otf)",
 }
 
 

@@ -10,7 +10,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-from engine.components import Material, Mesh, Skybox
+from engine.components import Material, Mesh, ScreenImage, Skybox
 from engine.world import World
 
 
@@ -58,7 +58,7 @@ class ResourceKeys:
 
 
 def keys_of(components: Iterable[Any]) -> ResourceKeys:
-    """The resource keys named by ``components`` (meshes, materials, skyboxes)."""
+    """The resource keys named by ``components`` (meshes, materials, skyboxes, HUD images)."""
     meshes: set[str] = set()
     textures: set[str] = set()
     cubemaps: set[str] = set()
@@ -73,6 +73,8 @@ def keys_of(components: Iterable[Any]) -> ResourceKeys:
             cubemaps.update(component.cubemaps.values())
         elif isinstance(component, Skybox):
             cubemaps.add(component.cubemap)
+        elif isinstance(component, ScreenImage):
+            textures.add(component.texture)
     return ResourceKeys(
         frozenset(meshes), frozenset(textures), frozenset(cubemaps), frozenset(heightmaps)
     )
@@ -83,4 +85,5 @@ def keys_in_use(world: World) -> ResourceKeys:
     found: list[Any] = [c for _, c in world.query_component(Mesh)]
     found += [c for _, c in world.query_component(Material)]
     found += [c for _, c in world.query_component(Skybox)]
+    found += [c for _, c in world.query_component(ScreenImage)]
     return keys_of(found)

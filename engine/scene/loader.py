@@ -36,6 +36,7 @@ from engine.fields import (
 )
 from engine.resources.cube_faces import find_cube_faces
 from engine.resources.finder import AssetFinder
+from engine.resources.fonts import font_problem
 from engine.resources.input_policy import file_type, read_checked
 from engine.resources.models import load_model
 from engine.scene.document import (
@@ -736,6 +737,8 @@ class _Load:
                 found = self.finder.find(path)
                 if not found.is_file():
                     return f"{found} is {file_type(found)}, not a regular file"
+                if kind == "font":  # a broken font file fails here, not mid-game
+                    return font_problem(found)
         except ResourceError as exc:
             return str(exc)
         except (OSError, ValueError) as exc:  # a name the file system cannot hold

@@ -111,7 +111,8 @@ def collect_resources(entities: list[EntityDef], schema: Schema = BUILTIN) -> Re
             spec = schema[key]
             for field in spec.fields:
                 for kind, path, _ in field.type.assets(values[field.key]):
-                    found[words[kind]][path] = None
+                    if kind in words:  # fonts are read by the hud pass, never preloaded
+                        found[words[kind]][path] = None
                 if isinstance(field.type, Program) and values[field.key]:
                     shaders[values[field.key]] = None
     return Resources(

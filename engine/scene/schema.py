@@ -33,6 +33,8 @@ from engine.components import (
     PassSettings,
     ReflectionProbe,
     Reflective,
+    ScreenImage,
+    ScreenText,
     Skybox,
     Sway,
     Terrain,
@@ -492,6 +494,16 @@ COMPONENT_SPECS: tuple[ComponentSpec, ...] = (
         "sway",
         Sway,
         doc="rock the entity's model (and its children) as on water, from scene time",
+    ),
+    component_spec(
+        "text",
+        ScreenText,
+        doc="a string over the picture (a score): anchored, sized in points, drawn by hud",
+    ),
+    component_spec(
+        "image",
+        ScreenImage,
+        doc="an image over the picture (an icon): anchored, sized in points, drawn by hud",
     ),
     component_spec(
         "pass_settings",
