@@ -28,6 +28,9 @@ MAX_SIZE = 4096
 PAD = 1  # texels kept clear round each glyph, so neighbours never bleed in
 MISSING_PROBE = chr(0x10FFFF)  # a noncharacter: every font draws its "missing" box for it
 UNPRINTABLE = ("Cc", "Cf", "Cs", "Co", "Cn", "Zl", "Zp")
+# A quad's corners in the stream's order, as fractions of its rectangle (y down).
+_CX = np.array([0, 1, 1, 0], np.float32)
+_CY = np.array([0, 0, 1, 1], np.float32)
 
 
 class GlyphAtlas:
@@ -59,6 +62,8 @@ class GlyphAtlas:
         assert replacement == REPLACEMENT
         self._ids[ord("?")] = REPLACEMENT
         self.generation = 0  # grows when the texture is remade (bigger)
+        self._corners = np.zeros((0, 4, 5), np.float32)
+        self._corners_key: tuple[int, int] | None = None
 
     # ---- looking glyphs up -----------------------------------------------------------
 
@@ -83,10 +88,23 @@ class GlyphAtlas:
         codes = np.frombuffer(text.encode("utf-32-le", "replace"), np.uint32)
         return float(self.advance[self.glyphs(codes)].sum())
 
-    def uv(self) -> np.ndarray:
-        """Texel rectangles as texture coordinates (0..1), for the current texture size."""
-        height, width = self.image.shape
-        return self.texels[: self.count] / np.array([width, height, width, height], np.float32)
+    def corners(self) -> np.ndarray:
+        """Per glyph, its quad's four corners (top-left, top-right, bottom-right,
+        bottom-left) as vertices (x, y, u, v, 0): x, y from the pen at the line's top in
+        pixels, u, v in the texture, a slot for the colour. Laying text out gathers rows of
+        this table; it is rebuilt only when glyphs were baked or the texture grew."""
+        key = (self.count, self.generation)
+        if self._corners_key != key:
+            height, width = self.image.shape
+            uv = self.texels[: self.count] / np.array([width, height, width, height], np.float32)
+            box = self.box[: self.count]
+            table = np.zeros((self.count, 4, 5), np.float32)
+            table[..., 0] = box[:, 0:1] + _CX * box[:, 2:3]
+            table[..., 1] = box[:, 1:2] + _CY * box[:, 3:4]
+            table[..., 2] = uv[:, 0:1] + _CX * (uv[:, 2:3] - uv[:, 0:1])
+            table[..., 3] = uv[:, 1:2] + _CY * (uv[:, 3:4] - uv[:, 1:2])
+            self._corners, self._corners_key = table, key
+        return self._corners
 
     # ---- baking ----------------------------------------------------------------------
 

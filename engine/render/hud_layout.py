@@ -15,10 +15,10 @@ import numpy as np
 
 from engine.render.glyphs import NEWLINE, GlyphAtlas
 
-FLOATS_PER_VERTEX = 8  # x, y, u, v, r, g, b, a: the text program's layout
-# Two triangles per quad, as (x, y) fractions of its rectangle; y grows downwards.
-_CX = np.array([0, 1, 1, 0, 1, 0], np.float32)
-_CY = np.array([0, 0, 1, 0, 1, 1], np.float32)
+FLOATS_PER_VERTEX = 5  # x, y, u, v, then r, g, b, a as four bytes: "2f 2f 4f1"
+# A quad's corners in the stream's order (engine.render.stream), as fractions (y down).
+_CX = np.array([0, 1, 1, 0], np.float32)
+_CY = np.array([0, 0, 1, 1], np.float32)
 
 ANCHORS: dict[str, tuple[float, float]] = {
     "top_left": (0.0, 0.0),
@@ -34,17 +34,24 @@ ANCHORS: dict[str, tuple[float, float]] = {
 ALIGNS: dict[str, float] = {"left": 0.0, "centre": 0.5, "right": 1.0}
 
 
+def pack_colours(colours: np.ndarray) -> np.ndarray:
+    """RGBA floats (n, 4) as one float32-sized slot of four bytes each (n,): a vertex's
+    colour costs one column to write instead of four."""
+    rgba = np.clip(np.round(np.asarray(colours, np.float32) * 255.0), 0, 255).astype(np.uint8)
+    return np.ascontiguousarray(rgba).view(np.float32).reshape(-1)
+
+
 def quads(rects: np.ndarray, uvs: np.ndarray, colours: np.ndarray) -> np.ndarray:
-    """Six vertices a rectangle: ``rects`` (x, y, w, h) in pixels, ``uvs`` (u0, v0, u1, v1)
-    at its top-left and bottom-right corners, one RGBA each; shape (n * 6, 8)."""
+    """Four vertices a rectangle: ``rects`` (x, y, w, h) in pixels, ``uvs`` (u0, v0, u1,
+    v1) at its top-left and bottom-right corners, ``colours`` packed; shape (n * 4, 5)."""
     count = rects.shape[0]
-    out = np.empty((count, 6, FLOATS_PER_VERTEX), np.float32)
+    out = np.empty((count, 4, FLOATS_PER_VERTEX), np.float32)
     out[..., 0] = rects[:, 0:1] + _CX * rects[:, 2:3]
     out[..., 1] = rects[:, 1:2] + _CY * rects[:, 3:4]
     out[..., 2] = uvs[:, 0:1] + _CX * (uvs[:, 2:3] - uvs[:, 0:1])
     out[..., 3] = uvs[:, 1:2] + _CY * (uvs[:, 3:4] - uvs[:, 1:2])
-    out[..., 4:] = colours[:, None, :]
-    return out.reshape(count * 6, FLOATS_PER_VERTEX)
+    out[..., 4] = colours[:, None]
+    return out.reshape(count * 4, FLOATS_PER_VERTEX)
 
 
 def place(
@@ -66,40 +73,67 @@ def layout(
     viewport: tuple[int, int],
 ) -> np.ndarray:
     """Vertices for ``strings`` (none empty) drawn with ``atlas``; per string an anchor
-    (n, 2), an offset in pixels (n, 2), an align fraction (n,) and an RGBA (n, 4)."""
-    lengths = np.fromiter(map(len, strings), np.int64, len(strings))
+    (n, 2), an offset in pixels (n, 2), an align fraction (n,) and a packed colour (n,)."""
+    n = len(strings)
+    lengths = np.fromiter(map(len, strings), np.int64, n)
     codes = np.frombuffer("".join(strings).encode("utf-32-le", "replace"), np.uint32)
     ids = atlas.glyphs(codes)
     advance = atlas.advance[ids]
-    count = codes.size
-    owner = np.repeat(np.arange(len(strings)), lengths)  # string of each character
-    # A line starts at each string's first character and after each newline.
-    starts = np.zeros(count, bool)
-    starts[np.cumsum(lengths) - lengths] = True
-    starts[1:] |= ids[:-1] == NEWLINE
+    owner = np.repeat(np.arange(n), lengths)  # string of each character
+    begins = np.cumsum(lengths) - lengths
+    pen = np.cumsum(advance) - advance
+    height = atlas.line_height
+    breaks = ids == NEWLINE
+    if not breaks.any():  # one line a string: the common case, a third of the work
+        x = pen - pen[begins][owner]
+        sizes = np.empty((n, 2), np.float32)
+        sizes[:, 0] = np.add.reduceat(advance, begins)
+        sizes[:, 1] = height
+        corner = place(sizes, anchors, offsets, viewport)
+        x += corner[owner, 0]
+        y = corner[owner, 1]
+    else:
+        x, y = _lines(pen, advance, owner, begins, breaks, height, anchors, offsets, aligns,
+                      viewport)  # fmt: skip
+    inked = np.flatnonzero(atlas.box[ids, 2] > 0)  # spaces and newlines only move the pen
+    out = atlas.corners()[ids[inked]]  # (glyphs, 4 corners, 5): a contiguous gather
+    out[..., 0] += x[inked, None]
+    out[..., 1] += y[inked, None]
+    out[..., 4] = colours[owner[inked], None]
+    return out.reshape(-1, FLOATS_PER_VERTEX)
+
+
+def _lines(
+    pen: np.ndarray,
+    advance: np.ndarray,
+    owner: np.ndarray,
+    begins: np.ndarray,
+    breaks: np.ndarray,
+    height: int,
+    anchors: np.ndarray,
+    offsets: np.ndarray,
+    aligns: np.ndarray,
+    viewport: tuple[int, int],
+) -> tuple[np.ndarray, np.ndarray]:
+    """Pen x and line top y of each character of strings that hold newlines."""
+    n = begins.size
+    starts = np.zeros(pen.size, bool)  # a line starts each string and after each newline
+    starts[begins] = True
+    starts[1:] |= breaks[:-1]
     line = np.cumsum(starts) - 1  # line of each character, over all strings
     line_first = np.flatnonzero(starts)
-    pen = np.cumsum(advance) - advance
     x_in_line = pen - pen[line_first][line]
     line_width = np.bincount(line, weights=advance, minlength=line_first.size)
     line_owner = owner[line_first]
-    lines = np.bincount(line_owner, minlength=len(strings))
+    lines = np.bincount(line_owner, minlength=n)
     first_line = np.cumsum(lines) - lines
     row = np.arange(line_first.size) - first_line[line_owner]
-    height = atlas.line_height
     sizes = np.stack([np.maximum.reduceat(line_width, first_line), lines * height], axis=1)
     corner = place(sizes, anchors, offsets, viewport)
-    line_x = corner[line_owner, 0] + np.round(
-        aligns[line_owner] * (sizes[line_owner, 0] - line_width)
-    )
+    spare = sizes[line_owner, 0] - line_width
+    line_x = corner[line_owner, 0] + np.round(aligns[line_owner] * spare)
     line_y = corner[line_owner, 1] + row * height
-    box = atlas.box[ids]
-    inked = box[:, 2] > 0  # spaces and newlines only move the pen
-    rects = np.empty((int(inked.sum()), 4), np.float32)
-    rects[:, 0] = line_x[line[inked]] + x_in_line[inked] + box[inked, 0]
-    rects[:, 1] = line_y[line[inked]] + box[inked, 1]
-    rects[:, 2:] = box[inked, 2:]
-    return quads(rects, atlas.uv()[ids[inked]], colours[owner[inked]])
+    return line_x[line] + x_in_line, line_y[line]
 
 
 def wrap(atlas: GlyphAtlas, text: str, width: float) -> str:

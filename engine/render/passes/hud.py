@@ -20,10 +20,19 @@ from engine.errors import ResourceError
 from engine.render.binding import set_uniform
 from engine.render.frame import Frame
 from engine.render.glyphs import GlyphAtlas
-from engine.render.hud_layout import ALIGNS, ANCHORS, layout, place, quads, wrap
+from engine.render.hud_layout import (
+    ALIGNS,
+    ANCHORS,
+    FLOATS_PER_VERTEX,
+    layout,
+    pack_colours,
+    place,
+    quads,
+    wrap,
+)
 from engine.render.pass_base import Phase, RenderPass
 from engine.render.state import OVERLAY
-from engine.render.stream import StreamBuffer
+from engine.render.stream import QuadStream
 from engine.resources.fonts import open_font, system_font_path
 from engine.resources.manager import ResourceManager
 
@@ -61,15 +70,15 @@ class HudPass(RenderPass):
         self._used: dict[tuple[str | None, int], int] = {}
         self._paths: dict[str | None, str | None] = {}
         self._wrapped: dict[tuple[str, float, int], str] = {}
-        self._stream: StreamBuffer | None = None
-        self._draws: list[tuple[str, Any, int, int]] = []  # program, texture source, first, n
-        self._vertices = np.zeros((0, 8), np.float32)
+        self._stream: QuadStream | None = None
+        self._draws: list[tuple[str, Any, int, int]] = []  # program, texture, first quad, quads
+        self._vertices = np.zeros((0, FLOATS_PER_VERTEX), np.float32)
         self._warned: set[tuple[Any, ...]] = set()
         self._frames = 0
 
     def setup(self, ctx: moderngl.Context, resources: ResourceManager) -> None:
         super().setup(ctx, resources)
-        self._stream = StreamBuffer(ctx, "2f 2f 4f", "in_position", "in_uv", "in_colour")
+        self._stream = QuadStream(ctx, "2f 2f 4f1", "in_position", "in_uv", "in_colour")
 
     # ---- CPU work: before any pass draws ----------------------------------------------
 
@@ -84,15 +93,21 @@ class HudPass(RenderPass):
         self._forget_idle()
 
     def _prepare_text(self, frame: Frame, ratio: float, chunks: list[np.ndarray]) -> None:
-        groups: dict[tuple[str | None, int], list[tuple[int, ScreenText]]] = {}
-        for entity, text in frame.world.query_component(ScreenText):
+        # Grouped by the component's own (font, size) first: a dict look-up per entity,
+        # then one rounding to pixels per group, not per entity.
+        by_size: dict[tuple[str | None, float], list[tuple[int, ScreenText]]] = {}
+        for pair in frame.world.query_component(ScreenText):
+            text = pair[1]
             if text.visible and text.value:
-                key = (text.font, min(MAX_PX, max(1, round(text.size * ratio))))
-                group = groups.get(key)
+                group = by_size.get((text.font, text.size))
                 if group is None:
-                    group = groups[key] = []
-                group.append((entity, text))
-        start = sum(c.shape[0] for c in chunks)
+                    group = by_size[(text.font, text.size)] = []
+                group.append(pair)
+        groups: dict[tuple[str | None, int], list[tuple[int, ScreenText]]] = {}
+        for (font, size), group in by_size.items():
+            key = (font, min(MAX_PX, max(1, round(size * ratio))))
+            groups[key] = groups[key] + group if key in groups else group
+        start = sum(c.shape[0] for c in chunks) // 4  # in quads, after the images
         for key, group in groups.items():
             atlas = self._atlas(frame, key, group)
             if atlas is None:
@@ -100,8 +115,8 @@ class HudPass(RenderPass):
             vertices = self._lay_out(frame, atlas, group, ratio)
             if vertices.shape[0]:
                 chunks.append(vertices)
-                self._draws.append((TEXT_PROGRAM, atlas, start, vertices.shape[0]))
-                start += vertices.shape[0]
+                self._draws.append((TEXT_PROGRAM, atlas, start, vertices.shape[0] // 4))
+                start += vertices.shape[0] // 4
 
     def _lay_out(
         self,
@@ -110,19 +125,24 @@ class HudPass(RenderPass):
         group: list[tuple[int, ScreenText]],
         ratio: float,
     ) -> np.ndarray:
-        try:
-            anchors = np.array([ANCHORS[t.anchor] for _, t in group], np.float32)
-            aligns = np.array([ALIGNS[t.align] for _, t in group], np.float32)
+        try:  # one row of numbers a string, made into one array: anchor, align, offset, RGBA
+            rows = [(*ANCHORS[t.anchor], ALIGNS[t.align], *t.offset, *t.colour) for _, t in group]
         except KeyError:
             group = [(e, t) for e, t in group if self._valid(frame, e, t)]
             if not group:
                 return self._vertices[:0]
-            anchors = np.array([ANCHORS[t.anchor] for _, t in group], np.float32)
-            aligns = np.array([ALIGNS[t.align] for _, t in group], np.float32)
+            rows = [(*ANCHORS[t.anchor], ALIGNS[t.align], *t.offset, *t.colour) for _, t in group]
+        table = np.array(rows, np.float32)
         strings = [t.value if not t.wrap else self._wrap(atlas, t, ratio) for _, t in group]
-        offsets = np.array([t.offset for _, t in group], np.float32) * ratio
-        colours = np.array([t.colour for _, t in group], np.float32)
-        return layout(atlas, strings, anchors, offsets, aligns, colours, frame.viewport)
+        return layout(
+            atlas,
+            strings,
+            table[:, 0:2],
+            table[:, 3:5] * ratio,
+            table[:, 2],
+            pack_colours(table[:, 5:9]),
+            frame.viewport,
+        )
 
     def _prepare_images(self, frame: Frame, ratio: float, chunks: list[np.ndarray]) -> None:
         by_texture: dict[str, list[tuple[int, ScreenImage]]] = {}
@@ -145,11 +165,11 @@ class HudPass(RenderPass):
             offsets = np.array([i.offset for _, i in group], np.float32) * ratio
             corner = place(sizes, anchors, offsets, frame.viewport)
             rects = np.concatenate([corner, np.round(sizes)], axis=1)
-            tints = np.array([i.tint for _, i in group], np.float32)
+            tints = pack_colours(np.array([i.tint for _, i in group], np.float32))
             vertices = quads(rects, np.repeat(IMAGE_UV, len(group), axis=0), tints)
             chunks.append(vertices)
-            self._draws.append((IMAGE_PROGRAM, name, start, vertices.shape[0]))
-            start += vertices.shape[0]
+            self._draws.append((IMAGE_PROGRAM, name, start, len(group)))
+            start += len(group)
 
     # ---- drawing ------------------------------------------------------------------------
 
