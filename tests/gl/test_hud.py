@@ -2,8 +2,8 @@
 and alignment, that a resize keeps the anchor, and that changing strings make no GL objects.
 
 Each picture is a HUD over a plain black frame (the pipeline is the hud pass alone, over
-the renderer's clear), so every pixel that is not black is the HUD's; positions are checked against the anchors
-with the font's own metrics, to a pixel or two.
+the renderer's clear), so every pixel that is not black is the HUD's; positions are
+checked against the anchors with the font's own metrics, to a pixel or two.
 """
 
 from __future__ import annotations
