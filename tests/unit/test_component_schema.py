@@ -36,6 +36,7 @@ def test_every_built_in_field_comes_from_its_dataclass():
 
 def _some(spec, key):
     given = {"kind": "quad", "program": "lit", "cubemap": "cubemaps/sky", "pass": "lit"}
+    given["texture"] = "textures/crate.png"
     return {**given, "source": "models/boat.gltf", "name": "boat"}[key]
 
 

@@ -85,6 +85,7 @@ REAL_ASSETS = {
     "cubemap": ["cubemaps/sky", "cubemaps/sunset"],
     "heightmap": ["heightmaps/terrain.raw"],
     "model": ["models/crate.glb", "models/rock.obj"],
+    "font": [""],  # no font ships with the assets: "" is the system font
 }
 
 
