@@ -1,5 +1,6 @@
-"""What the window's overlays show, as entities a still can hold: F1 help, F3 stats and a
-shader error's banner, with fixed numbers so their pictures are the same every time.
+"""What the window's overlays show, as entities a still can hold: F1 help, F3 stats, a
+shader error's banner and a game's HUD, with fixed values so their pictures are the same
+every time.
 
 The README's pictures (tools/make_screenshots.py) and the overlays' reference stills
 (references.py) both use these.
@@ -7,7 +8,16 @@ The README's pictures (tools/make_screenshots.py) and the overlays' reference st
 
 from __future__ import annotations
 
-from engine.components import Camera, FlyCamera, FrameStats, Name, OverlayState, ReloadErrors
+from engine.components import (
+    Camera,
+    FlyCamera,
+    FrameStats,
+    Name,
+    OverlayState,
+    ReloadErrors,
+    ScreenImage,
+    ScreenText,
+)
 from engine.controls import HELP_LINES
 from engine.world import World
 
@@ -67,3 +77,38 @@ def error_banner(world: World) -> None:
         revision=1,
     )
     world.create_entity(Name("still-errors"), errors)
+
+
+def hud(world: World) -> None:
+    """A game's HUD over the demo: a score, a timer, an icon with its count, a wrapped
+    centred prompt, in three colours, sized in points at the window's pixel ratio."""
+    world.create_entity(
+        Name("hud-score"), ScreenText("Score 12 480", offset=(12.0, 10.0), size=22.0)
+    )
+    world.create_entity(
+        Name("hud-timer"),
+        ScreenText("2:07", anchor="top_right", offset=(-12.0, 10.0), colour=(1.0, 0.85, 0.4, 1.0)),
+    )
+    world.create_entity(
+        Name("hud-icon"),
+        ScreenImage(
+            "textures/crate.png", anchor="bottom_left", offset=(12.0, -12.0), size=(28, 28)
+        ),
+    )
+    world.create_entity(
+        Name("hud-crates"),
+        ScreenText("× 3", anchor="bottom_left", offset=(46.0, -14.0), size=20.0),
+    )
+    prompt = "Press E to open the crate — or walk on, the lake is waiting"
+    world.create_entity(
+        Name("hud-prompt"),
+        ScreenText(
+            prompt,
+            anchor="centre",
+            offset=(0.0, 40.0),
+            size=16.0,
+            wrap=220.0,
+            align="centre",
+            colour=(0.75, 1.0, 0.75, 0.9),
+        ),
+    )

@@ -1,10 +1,11 @@
 """Reference stills: what each is rendered from (scene, camera, time, passes, overlays), and
 how a new render compares with it.
 
-There is a still for every built-in pass, the gallery and each overlay. The demo's cases
-(``skybox``, ``terrain``, ``water``, ``full``) are rendered with every feature of issue 12
-off (no planar reflection, Fresnel, soft shores or anti-aliasing), as the tutorial draws
-them; ``full_features`` shows the demo as it plays, its lakes mirroring the hills.
+There is a still for every built-in pass, the gallery and each overlay (the HUD too).
+The demo's cases (``skybox``, ``terrain``, ``water``, ``full``) are rendered with every
+feature of issue 12 off (no planar reflection, Fresnel, soft shores or anti-aliasing), as
+the tutorial draws them; ``full_features`` shows the demo as it plays, its lakes
+mirroring the hills.
 
 Tolerance: llvmpipe renders the same image every time; other drivers differ in filtering
 and rounding, so a still matches when
@@ -108,6 +109,7 @@ CASES: dict[str, Case] = {
     "help_overlay": Case(overlays=overlay_worlds.help_overlay, size=OVERLAY_SIZE),
     "stats_overlay": Case(overlays=overlay_worlds.stats_overlay, size=OVERLAY_SIZE),
     "error_banner": Case(overlays=overlay_worlds.error_banner, size=OVERLAY_SIZE),
+    "hud": Case(overlays=overlay_worlds.hud, size=OVERLAY_SIZE),
 }
 
 
