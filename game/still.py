@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from engine.clock import SceneClock
-from engine.components import Camera, Material, Skybox
+from engine.components import Camera, Material, ScreenImage, ScreenText, Skybox
 from engine.errors import TarnError
 from engine.headless import create_headless_context
 from engine.plugins import Plugins, discover_plugins
@@ -101,6 +101,11 @@ def render_still(
             pipeline.only([*options.passes, *extra, *(overlays if options.overlays else [])])
         if options.edit is not None:
             options.edit(world)
+        hud = plugins.passes.get("hud")
+        if hud is not None and "hud" not in pipeline.names and _has_hud(world):
+            # A scene's HUD (its text and image entities) is part of its picture, as in
+            # the window; the other overlays are the window's and come with --overlays.
+            pipeline = Pipeline([*pipeline.passes, hud()])
         renderer = Renderer(ctx, resources, pipeline)
         renderer.debug_view = options.debug_view
         clock = SceneClock(time=options.time)
@@ -123,6 +128,10 @@ def render_still(
             resources.close()
         world.delete()
         ctx.release()
+
+
+def _has_hud(world: World) -> bool:
+    return bool(world.component_list(ScreenText) or world.component_list(ScreenImage))
 
 
 def setup_scene(world: World, scene: Scene, finder: AssetFinder, options: StillOptions) -> None:

@@ -25,6 +25,7 @@ from engine.renderer import Renderer
 from engine.resources.finder import AssetFinder
 from engine.resources.manager import ResourceManager
 from engine.world import World
+from game.still import StillOptions, render_still
 from tests.conftest import ASSETS, SHADERS
 
 SIZE = (320, 180)
@@ -314,3 +315,17 @@ def test_bad_values_set_from_code_are_said_once_and_skipped(ctx, hud, scene, cap
     np.testing.assert_array_equal(first, second)
     _, y0, _, _ = ink(first)
     assert y0 > SIZE[1] / 2, "only the good entity drew, at the bottom"
+
+
+def test_a_still_of_a_scene_with_a_hud_draws_it(tmp_path):
+    level = tmp_path / "hud.toml"
+    sky = '[[entities]]\nname = "sky"\nskybox = { cubemap = "cubemaps/sky" }\n'
+    camera = '[[entities]]\nname = "camera"\ncamera = {}\n'
+    level.write_text('[scene]\npasses = ["skybox"]\n' + camera + sky)
+    plain = np.asarray(render_still(StillOptions(size=SIZE, scene=level)))
+    score = '[[entities]]\nname = "score"\ntext = { value = "Score 0", size = 24 }\n'
+    level.write_text('[scene]\npasses = ["skybox"]\n' + camera + sky + score)
+    hud = np.asarray(render_still(StillOptions(size=SIZE, scene=level)))
+    changed = (plain != hud).any(axis=2)
+    ys, xs = np.nonzero(changed)
+    assert xs.size and xs.max() < SIZE[0] // 2 and ys.max() < 40, "the score, at the top left"

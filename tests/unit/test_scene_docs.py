@@ -65,3 +65,11 @@ def test_the_reflections_example_loads_with_every_feature_on(tmp_path: Path):
     assert globe["reflection_probe"]["update"] == "once"
     assert scene.entity("render-settings").components["antialiasing"]["samples"] == 4
     assert scene.passes is not None and "reflection_probes" in scene.passes
+
+
+def test_the_hud_example_loads(tmp_path: Path):
+    (block,) = [b for b in BLOCKS if 'name = "score"' in b]
+    scene = load(block, tmp_path)
+    assert scene.names() == ["score", "timer", "prompt", "crate-icon"]
+    assert scene.entity("prompt").components["text"]["wrap"] == 240.0
+    assert scene.entity("crate-icon").components["image"]["size"] == [32.0, 32.0]
