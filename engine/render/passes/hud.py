@@ -10,6 +10,7 @@ frame costs a little CPU and no new GL object.
 from __future__ import annotations
 
 import logging
+from collections.abc import Mapping
 from typing import Any
 
 import moderngl
@@ -243,7 +244,9 @@ class HudPass(RenderPass):
     def _valid(self, frame: Frame, entity: int, component: ScreenText | ScreenImage) -> bool:
         """Whether a component's anchor and align are known; says once when not."""
         table = "text" if isinstance(component, ScreenText) else "image"
-        checks = [("anchor", component.anchor, ANCHORS)]
+        checks: list[tuple[str, str, Mapping[str, object]]] = [
+            ("anchor", component.anchor, ANCHORS)
+        ]
         if isinstance(component, ScreenText):
             checks.append(("align", component.align, ALIGNS))
         for field, value, known in checks:
