@@ -20,6 +20,7 @@ from engine.components import Camera, Name, OverlayState, ScreenImage, ScreenTex
 from engine.render.hud_layout import ANCHORS
 from engine.render.passes.hud import HudPass
 from engine.render.pipeline import Pipeline
+from engine.render.stream import QuadStream
 from engine.render.target import OffscreenTarget
 from engine.renderer import Renderer
 from engine.resources.finder import AssetFinder
@@ -329,3 +330,24 @@ def test_a_still_of_a_scene_with_a_hud_draws_it(tmp_path):
     changed = (plain != hud).any(axis=2)
     ys, xs = np.nonzero(changed)
     assert xs.size and xs.max() < SIZE[0] // 2 and ys.max() < 40, "the score, at the top left"
+
+
+def test_a_hud_that_did_not_change_is_not_laid_out_or_uploaded_again(ctx, hud, scene, monkeypatch):
+    writes: list[int] = []
+    original = QuadStream.write
+
+    def counted(self, vertices):
+        writes.append(vertices.shape[0])
+        original(self, vertices)
+
+    monkeypatch.setattr(QuadStream, "write", counted)
+    score = ScreenText("Score 1", offset=(4.0, 4.0))
+    scene.create_entity(score)
+    scene.create_entity(ScreenImage("textures/crate.png", anchor="right", offset=[-4, 0]))
+    first = draw(ctx, hud, scene)
+    second = draw(ctx, hud, scene)
+    assert len(writes) == 1
+    np.testing.assert_array_equal(first, second)
+    score.value = "Score 2"
+    third = draw(ctx, hud, scene)
+    assert len(writes) == 2 and (third != second).any()

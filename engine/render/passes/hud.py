@@ -74,6 +74,12 @@ class HudPass(RenderPass):
         self._stream: QuadStream | None = None
         self._draws: list[tuple[str, Any, int, int]] = []  # program, texture, first quad, quads
         self._vertices = np.zeros((0, FLOATS_PER_VERTEX), np.float32)
+        # Last frame's vertices by atlas or texture, with what they were laid out from: a
+        # HUD that did not change is neither laid out nor uploaded again.
+        self._laid: dict[Any, tuple[tuple[Any, ...], np.ndarray]] = {}
+        self._laying: dict[Any, tuple[tuple[Any, ...], np.ndarray]] = {}
+        self._chunks: list[np.ndarray] = []
+        self._upload = False
         self._warned: set[tuple[Any, ...]] = set()
         self._frames = 0
 
@@ -90,8 +96,27 @@ class HudPass(RenderPass):
         ratio = _pixel_ratio(frame)
         self._prepare_images(frame, ratio, chunks)
         self._prepare_text(frame, ratio, chunks)
-        self._vertices = np.concatenate(chunks) if chunks else self._vertices[:0]
+        self._laid, self._laying = self._laying, {}
+        same = len(chunks) == len(self._chunks) and all(
+            a is b for a, b in zip(chunks, self._chunks, strict=True)
+        )
+        if not same:
+            self._vertices = np.concatenate(chunks) if chunks else self._vertices[:0]
+        self._chunks = chunks
+        self._upload = not same
         self._forget_idle()
+
+    def _reuse(self, key: Any, signature: tuple[Any, ...]) -> np.ndarray | None:
+        """Last frame's vertices for ``key`` if they were laid out from ``signature``."""
+        laid = self._laid.get(key)
+        if laid is not None and laid[0] == signature:
+            self._laying[key] = laid
+            return laid[1]
+        return None
+
+    def _keep(self, key: Any, signature: tuple[Any, ...], vertices: np.ndarray) -> np.ndarray:
+        self._laying[key] = (signature, vertices)
+        return vertices
 
     def _prepare_text(self, frame: Frame, ratio: float, chunks: list[np.ndarray]) -> None:
         # Grouped by the component's own (font, size) first: a dict look-up per entity,
@@ -113,7 +138,7 @@ class HudPass(RenderPass):
             atlas = self._atlas(frame, key, group)
             if atlas is None:
                 continue
-            vertices = self._lay_out(frame, atlas, group, ratio)
+            vertices = self._lay_out(frame, key, atlas, group, ratio)
             if vertices.shape[0]:
                 chunks.append(vertices)
                 self._draws.append((TEXT_PROGRAM, atlas, start, vertices.shape[0] // 4))
@@ -122,6 +147,7 @@ class HudPass(RenderPass):
     def _lay_out(
         self,
         frame: Frame,
+        key: tuple[str | None, int],
         atlas: GlyphAtlas,
         group: list[tuple[int, ScreenText]],
         ratio: float,
@@ -133,9 +159,13 @@ class HudPass(RenderPass):
             if not group:
                 return self._vertices[:0]
             rows = [(*ANCHORS[t.anchor], ALIGNS[t.align], *t.offset, *t.colour) for _, t in group]
-        table = np.array(rows, np.float32)
         strings = [t.value if not t.wrap else self._wrap(atlas, t, ratio) for _, t in group]
-        return layout(
+        signature = (strings, rows, frame.viewport, ratio)
+        reused = self._reuse(key, signature)
+        if reused is not None:
+            return reused
+        table = np.array(rows, np.float32)
+        vertices = layout(
             atlas,
             strings,
             table[:, 0:2],
@@ -144,6 +174,7 @@ class HudPass(RenderPass):
             pack_colours(table[:, 5:9]),
             frame.viewport,
         )
+        return self._keep(key, signature, vertices)
 
     def _prepare_images(self, frame: Frame, ratio: float, chunks: list[np.ndarray]) -> None:
         by_texture: dict[str, list[tuple[int, ScreenImage]]] = {}
@@ -158,26 +189,43 @@ class HudPass(RenderPass):
             group = [(e, i) for e, i in group if i.anchor in ANCHORS or self._valid(frame, e, i)]
             if not group:
                 continue
-            sizes = np.array([i.size for _, i in group], np.float32)
-            own = (sizes == 0.0).all(axis=1)
-            sizes[own] = texture.size  # (0, 0): the image's pixels as points
-            sizes *= ratio
-            anchors = np.array([ANCHORS[i.anchor] for _, i in group], np.float32)
-            offsets = np.array([i.offset for _, i in group], np.float32) * ratio
-            corner = place(sizes, anchors, offsets, frame.viewport)
-            rects = np.concatenate([corner, np.round(sizes)], axis=1)
-            tints = pack_colours(np.array([i.tint for _, i in group], np.float32))
-            vertices = quads(rects, np.repeat(IMAGE_UV, len(group), axis=0), tints)
+            rows = [(i.anchor, *i.offset, *i.size, *i.tint) for _, i in group]
+            signature = (rows, texture.size, frame.viewport, ratio)
+            vertices = self._reuse(("image", name), signature)
+            if vertices is None:
+                vertices = self._keep(
+                    ("image", name), signature, self._image_quads(frame, texture, group, ratio)
+                )
             chunks.append(vertices)
             self._draws.append((IMAGE_PROGRAM, name, start, len(group)))
             start += len(group)
+
+    def _image_quads(
+        self,
+        frame: Frame,
+        texture: moderngl.Texture,
+        group: list[tuple[int, ScreenImage]],
+        ratio: float,
+    ) -> np.ndarray:
+        sizes = np.array([i.size for _, i in group], np.float32)
+        own = (sizes == 0.0).all(axis=1)
+        sizes[own] = texture.size  # (0, 0): the image's pixels as points
+        sizes *= ratio
+        anchors = np.array([ANCHORS[i.anchor] for _, i in group], np.float32)
+        offsets = np.array([i.offset for _, i in group], np.float32) * ratio
+        corner = place(sizes, anchors, offsets, frame.viewport)
+        rects = np.concatenate([corner, np.round(sizes)], axis=1)
+        tints = pack_colours(np.array([i.tint for _, i in group], np.float32))
+        return quads(rects, np.repeat(IMAGE_UV, len(group), axis=0), tints)
 
     # ---- drawing ------------------------------------------------------------------------
 
     def render(self, frame: Frame) -> None:
         if not self._draws or self._stream is None or self.resources is None:
             return
-        self._stream.write(self._vertices)
+        if self._upload:  # a HUD that did not change is drawn from last frame's buffer
+            self._stream.write(self._vertices)
+            self._upload = False
         frame.apply_state(self.state)
         frame.target.use()
         viewport = (float(frame.viewport[0]), float(frame.viewport[1]))
