@@ -3,10 +3,12 @@
 Headless at 1280 x 720 over a cleared frame (no scene passes, so nothing else is timed).
 Each frame every string gets a new value (``f"Score {n}"`` style, about 24 characters,
 spread over the nine anchors and three alignments), then the frame is drawn through the
-pipeline and finished. The figure is the pipeline's own CPU time of the ``hud`` pass
-(``prepare`` + ``render``: collecting the components, the numpy layout, the buffer write
-and the draw calls), measured as the F3 overlay measures it; the game's own cost of
-setting the strings and the wait in ``ctx.finish()`` are left out.
+pipeline and finished; a last row holds the largest HUD still, to show what the pass's
+reuse of an unchanged layout saves. **cpu ms** is the thread CPU time of the ``hud``
+pass (``prepare`` + ``render``: collecting the components, the numpy layout, the buffer
+write and the draw calls); **wall** is the pipeline's own wall-clock figure, what F3
+shows. The game's own cost of setting the strings and the wait in ``ctx.finish()`` are
+left out.
 
 On llvmpipe a draw call shades and bins every vertex before it returns (the CPU doing a
 GPU's work), so the table splits the pass's time: **driver** is the time inside the draw
@@ -24,7 +26,12 @@ import argparse
 import json
 import statistics
 import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
+
+import moderngl
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
@@ -38,14 +45,49 @@ from engine.resources.finder import AssetFinder  # noqa: E402
 from engine.resources.manager import ResourceManager  # noqa: E402
 from engine.world import World  # noqa: E402
 from game import paths  # noqa: E402
-from tools.bench_entities import DrawClock  # noqa: E402
 
 SIZE = (1280, 720)
 TARGET_MS = 1.0  # the issue's budget for 200 changing strings
 
 
-def bench_hud(count: int, frames: int = 60, size: tuple[int, int] = SIZE) -> dict[str, float]:
-    """Median CPU ms of the hud pass over ``frames`` frames of ``count`` changing strings."""
+class ThreadClock:
+    """CPU time this thread spends in the hud pass, and inside its draw calls (tool-only
+    instrumentation). Thread CPU time, not wall time: the machines this runs on are shared,
+    and a descheduled thread's wait is nobody's cost; the pipeline's wall time is kept too."""
+
+    def __init__(self, render_pass: Any) -> None:
+        self.pass_s = 0.0
+        self.draw_s = 0.0
+        self._pass = render_pass
+        self._draw = moderngl.VertexArray.render
+
+    def _timed(self, call: Callable[..., None], field: str) -> Callable[..., None]:
+        def timed(*args: Any, **kwargs: Any) -> None:
+            start = time.thread_time()
+            try:
+                call(*args, **kwargs)
+            finally:
+                setattr(self, field, getattr(self, field) + time.thread_time() - start)
+
+        return timed
+
+    def __enter__(self) -> ThreadClock:
+        self.pass_s = self.draw_s = 0.0
+        self._pass.prepare = self._timed(type(self._pass).prepare.__get__(self._pass), "pass_s")
+        self._pass.render = self._timed(type(self._pass).render.__get__(self._pass), "pass_s")
+        moderngl.VertexArray.render = self._timed(self._draw, "draw_s")  # type: ignore[method-assign]
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        del self._pass.prepare, self._pass.render
+        moderngl.VertexArray.render = self._draw  # type: ignore[method-assign]
+
+
+def bench_hud(
+    count: int, frames: int = 60, size: tuple[int, int] = SIZE, changing: bool = True
+) -> dict[str, float]:
+    """Median CPU ms of the hud pass over ``frames`` frames of ``count`` strings, all
+    changing every frame (or, ``changing`` False, set once: the pass's reuse)."""
     ctx = create_headless_context()
     resources = ResourceManager(ctx, AssetFinder([paths.ASSETS]), [paths.SHADERS])
     world = World()
@@ -67,23 +109,29 @@ def bench_hud(count: int, frames: int = 60, size: tuple[int, int] = SIZE) -> dic
         for text in texts:
             world.create_entity(text)
         times: list[float] = []
+        walls: list[float] = []
         drivers: list[float] = []
+        clock = ThreadClock(renderer.pipeline.get("hud"))
         for frame in range(frames + 5):  # the first frames bake the glyphs: not timed
             for i, text in enumerate(texts):
-                text.value = f"Score {frame * 7919 + i:8d}  hp {frame % 100:3d}"
-            with DrawClock() as clock:
+                if changing or not text.value:
+                    text.value = f"Score {frame * 7919 + i:8d}  hp {frame % 100:3d}"
+            with clock:
                 renderer.draw(world, target.framebuffer, size, frame / 60.0)
             ctx.finish()
             if frame >= 5:
-                times.append(renderer.pipeline.timings["hud"].cpu_ms)
-                drivers.append(clock.seconds * 1e3)
+                times.append(clock.pass_s * 1e3)
+                drivers.append(clock.draw_s * 1e3)
+                walls.append(renderer.pipeline.timings["hud"].cpu_ms)
         glyphs = sum(len(t.value.replace(" ", "")) for t in texts)
         return {
             "strings": count,
+            "changing": changing,
             "glyphs": glyphs,
             "cpu_ms": statistics.median(times),
             "driver_ms": statistics.median(drivers),
             "engine_ms": statistics.median(t - d for t, d in zip(times, drivers, strict=True)),
+            "wall_ms": statistics.median(walls),
         }
     finally:
         target.release()
@@ -101,28 +149,34 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, help="also write the rows to this file")
     args = parser.parse_args(argv)
     rows = []
-    for count in (int(c) for c in args.counts.split(",")):
-        runs = [bench_hud(count, args.frames) for _ in range(args.runs)]
+    cases = [(int(c), True) for c in args.counts.split(",")]
+    cases.append((cases[-1][0], False))  # the largest HUD again, holding still
+    for count, changing in cases:
+        runs = [bench_hud(count, args.frames, changing=changing) for _ in range(args.runs)]
         cpu = [r["cpu_ms"] for r in runs]
         rows.append(
             {
                 "strings": count,
+                "changing": changing,
                 "glyphs": runs[0]["glyphs"],
                 "cpu_ms": statistics.median(cpu),
                 "driver_ms": statistics.median(r["driver_ms"] for r in runs),
                 "engine_ms": statistics.median(r["engine_ms"] for r in runs),
+                "wall_ms": statistics.median(r["wall_ms"] for r in runs),
                 "runs_ms": cpu,
             }
         )
-    print(f"hud pass, {SIZE[0]}x{SIZE[1]} headless, every string changing every frame")
-    print(f"{'strings':>8} {'glyphs':>7} {'cpu ms':>8} {'driver':>8} {'engine':>8}  runs (cpu ms)")
+    print(f"hud pass, {SIZE[0]}x{SIZE[1]} headless, CPU ms a frame (medians)")
+    header = f"{'strings':>8} {'changing':>9} {'glyphs':>7} {'cpu ms':>8} {'driver':>8}"
+    print(f"{header} {'engine':>8} {'wall':>8}  runs (cpu ms)")
     for row in rows:
         runs_text = " ".join(f"{v:.3f}" for v in row["runs_ms"])
         print(
-            f"{row['strings']:>8} {row['glyphs']:>7} {row['cpu_ms']:>8.3f} "
-            f"{row['driver_ms']:>8.3f} {row['engine_ms']:>8.3f}  {runs_text}"
+            f"{row['strings']:>8} {'every frame' if row['changing'] else 'no':>9} "
+            f"{row['glyphs']:>7} {row['cpu_ms']:>8.3f} "
+            f"{row['driver_ms']:>8.3f} {row['engine_ms']:>8.3f} {row['wall_ms']:>8.3f}  {runs_text}"
         )
-    worst = next((r for r in rows if r["strings"] == 200), None)
+    worst = next((r for r in rows if r["strings"] == 200 and r["changing"]), None)
     if worst is not None:
         verdict = "met" if worst["cpu_ms"] <= TARGET_MS else "NOT met"
         print(f"target: 200 strings <= {TARGET_MS} ms: {verdict}")
