@@ -573,6 +573,11 @@ class ScreenText:
         self.colour = _floats4(self.colour)
         self.offset = (float(self.offset[0]), float(self.offset[1]))
 
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name == "value" and value.__class__ is not str:
+            value = str(value)  # text.value = score shows the number, as print would
+        object.__setattr__(self, name, value)
+
 
 @dataclass
 class ScreenImage:

@@ -351,3 +351,12 @@ def test_a_hud_that_did_not_change_is_not_laid_out_or_uploaded_again(ctx, hud, s
     score.value = "Score 2"
     third = draw(ctx, hud, scene)
     assert len(writes) == 2 and (third != second).any()
+
+
+def test_a_number_set_as_the_value_is_shown_as_text(ctx, hud, scene):
+    text = ScreenText("0", offset=(4.0, 4.0))
+    scene.create_entity(text)
+    zero = draw(ctx, hud, scene)
+    text.value = 0  # type: ignore[assignment]
+    assert text.value == "0"
+    np.testing.assert_array_equal(draw(ctx, hud, scene), zero)
