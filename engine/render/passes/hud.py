@@ -79,7 +79,7 @@ class HudPass(RenderPass):
         self._laid: dict[Any, tuple[tuple[Any, ...], np.ndarray]] = {}
         self._laying: dict[Any, tuple[tuple[Any, ...], np.ndarray]] = {}
         self._chunks: list[np.ndarray] = []
-        self._upload = False
+        self._written: list[np.ndarray] | None = None  # the chunks the buffer holds
         self._warned: set[tuple[Any, ...]] = set()
         self._frames = 0
 
@@ -100,10 +100,9 @@ class HudPass(RenderPass):
         same = len(chunks) == len(self._chunks) and all(
             a is b for a, b in zip(chunks, self._chunks, strict=True)
         )
-        if not same:
+        if not same:  # (the same: keep last frame's list, so render knows it is written)
             self._vertices = np.concatenate(chunks) if chunks else self._vertices[:0]
-        self._chunks = chunks
-        self._upload = not same
+            self._chunks = chunks
         self._forget_idle()
 
     def _reuse(self, key: Any, signature: tuple[Any, ...]) -> np.ndarray | None:
@@ -160,7 +159,7 @@ class HudPass(RenderPass):
                 return self._vertices[:0]
             rows = [(*ANCHORS[t.anchor], ALIGNS[t.align], *t.offset, *t.colour) for _, t in group]
         strings = [t.value if not t.wrap else self._wrap(atlas, t, ratio) for _, t in group]
-        signature = (strings, rows, frame.viewport, ratio)
+        signature = (strings, rows, frame.viewport, ratio, atlas)  # the atlas by identity
         reused = self._reuse(key, signature)
         if reused is not None:
             return reused
@@ -223,9 +222,9 @@ class HudPass(RenderPass):
     def render(self, frame: Frame) -> None:
         if not self._draws or self._stream is None or self.resources is None:
             return
-        if self._upload:  # a HUD that did not change is drawn from last frame's buffer
+        if self._chunks is not self._written:  # an unchanged HUD draws last frame's buffer
             self._stream.write(self._vertices)
-            self._upload = False
+            self._written = self._chunks
         frame.apply_state(self.state)
         frame.target.use()
         viewport = (float(frame.viewport[0]), float(frame.viewport[1]))
@@ -330,6 +329,9 @@ class HudPass(RenderPass):
         self.atlases.clear()
         self._used.clear()
         self._wrapped.clear()
+        self._laid.clear()
+        self._laying.clear()
+        self._chunks, self._written = [], None
         if self._stream is not None:
             self._stream.release()
             self._stream = None
