@@ -548,6 +548,9 @@ Offset2 = Annotated[
 ]
 
 
+_TEXT_TUPLES = ("offset", "colour")  # stored as tuples: the hud pass compares them
+
+
 @dataclass
 class ScreenText:
     """A string drawn over the picture by the ``hud`` pass (a score, a timer, a prompt).
@@ -576,6 +579,8 @@ class ScreenText:
     def __setattr__(self, name: str, value: Any) -> None:
         if name == "value" and value.__class__ is not str:
             value = str(value)  # text.value = score shows the number, as print would
+        elif name in _TEXT_TUPLES and value.__class__ is not tuple:
+            value = tuple(float(v) for v in value)  # an array compares as one value
         object.__setattr__(self, name, value)
 
 

@@ -63,6 +63,7 @@ class GlyphAtlas:
         self._ids[ord("?")] = REPLACEMENT
         self.generation = 0  # grows when the texture is remade (bigger)
         self._corners = np.zeros((0, 4, 5), np.float32)
+        self.inked = np.zeros(0, bool)  # per glyph: has it ink? (kept with the corners)
         self._corners_key: tuple[int, int] | None = None
 
     # ---- looking glyphs up -----------------------------------------------------------
@@ -104,6 +105,7 @@ class GlyphAtlas:
             table[..., 2] = uv[:, 0:1] + _CX * (uv[:, 2:3] - uv[:, 0:1])
             table[..., 3] = uv[:, 1:2] + _CY * (uv[:, 3:4] - uv[:, 1:2])
             self._corners, self._corners_key = table, key
+            self.inked = box[:, 2] > 0  # spaces and newlines only move the pen
         return self._corners
 
     # ---- baking ----------------------------------------------------------------------

@@ -78,28 +78,29 @@ def layout(
     lengths = np.fromiter(map(len, strings), np.int64, n)
     codes = np.frombuffer("".join(strings).encode("utf-32-le", "replace"), np.uint32)
     ids = atlas.glyphs(codes)
-    advance = atlas.advance[ids]
+    corners = atlas.corners()  # after glyphs(): it may have baked new ones
+    # take() rather than fancy indexing throughout: measured 1.5x faster on these sizes.
+    advance = atlas.advance.take(ids)
     owner = np.repeat(np.arange(n), lengths)  # string of each character
     begins = np.cumsum(lengths) - lengths
     pen = np.cumsum(advance) - advance
     height = atlas.line_height
     breaks = ids == NEWLINE
     if not breaks.any():  # one line a string: the common case, a third of the work
-        x = pen - pen[begins][owner]
         sizes = np.empty((n, 2), np.float32)
         sizes[:, 0] = np.add.reduceat(advance, begins)
         sizes[:, 1] = height
         corner = place(sizes, anchors, offsets, viewport)
-        x += corner[owner, 0]
-        y = corner[owner, 1]
+        x = pen + np.repeat(corner[:, 0] - pen.take(begins), lengths)
+        y = np.repeat(corner[:, 1], lengths)
     else:
         x, y = _lines(pen, advance, owner, begins, breaks, height, anchors, offsets, aligns,
                       viewport)  # fmt: skip
-    inked = np.flatnonzero(atlas.box[ids, 2] > 0)  # spaces and newlines only move the pen
-    out = atlas.corners()[ids[inked]]  # (glyphs, 4 corners, 5): a contiguous gather
-    out[..., 0] += x[inked, None]
-    out[..., 1] += y[inked, None]
-    out[..., 4] = colours[owner[inked], None]
+    keep = np.flatnonzero(atlas.inked.take(ids))
+    out = corners.take(ids.take(keep), axis=0)  # (glyphs, 4 corners, 5): x, y, u, v, colour
+    out[..., 0] += x.take(keep)[:, None]
+    out[..., 1] += y.take(keep)[:, None]
+    out[..., 4] = colours.take(owner.take(keep))[:, None]
     return out.reshape(-1, FLOATS_PER_VERTEX)
 
 

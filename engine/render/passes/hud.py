@@ -78,6 +78,8 @@ class HudPass(RenderPass):
         # HUD that did not change is neither laid out nor uploaded again.
         self._laid: dict[Any, tuple[tuple[Any, ...], np.ndarray]] = {}
         self._laying: dict[Any, tuple[tuple[Any, ...], np.ndarray]] = {}
+        self._styles: dict[Any, tuple[Any, ...]] = {}  # last frame's style arrays, by atlas
+        self._styling: dict[Any, tuple[Any, ...]] = {}
         self._chunks: list[np.ndarray] = []
         self._written: list[np.ndarray] | None = None  # the chunks the buffer holds
         self._warned: set[tuple[Any, ...]] = set()
@@ -97,11 +99,15 @@ class HudPass(RenderPass):
         self._prepare_images(frame, ratio, chunks)
         self._prepare_text(frame, ratio, chunks)
         self._laid, self._laying = self._laying, {}
+        self._styles, self._styling = self._styling, {}
         same = len(chunks) == len(self._chunks) and all(
             a is b for a, b in zip(chunks, self._chunks, strict=True)
         )
         if not same:  # (the same: keep last frame's list, so render knows it is written)
-            self._vertices = np.concatenate(chunks) if chunks else self._vertices[:0]
+            if len(chunks) == 1:
+                self._vertices = chunks[0]  # one atlas, no images: no copy
+            else:
+                self._vertices = np.concatenate(chunks) if chunks else self._vertices[:0]
             self._chunks = chunks
         self._forget_idle()
 
@@ -151,29 +157,47 @@ class HudPass(RenderPass):
         group: list[tuple[int, ScreenText]],
         ratio: float,
     ) -> np.ndarray:
-        try:  # one row of numbers a string, made into one array: anchor, align, offset, RGBA
-            rows = [(*ANCHORS[t.anchor], ALIGNS[t.align], *t.offset, *t.colour) for _, t in group]
-        except KeyError:
+        # A game changes the strings every frame and their style (anchor, offset,
+        # colour) rarely: the style's numbers are turned into arrays only when it changes.
+        style = [(t.anchor, t.align, t.offset, t.colour) for _, t in group]
+        numbers = self._numbers(frame, key, group, style, ratio)
+        if numbers is None:
             group = [(e, t) for e, t in group if self._valid(frame, e, t)]
-            if not group:
+            style = [(t.anchor, t.align, t.offset, t.colour) for _, t in group]
+            numbers = self._numbers(frame, key, group, style, ratio) if group else None
+            if numbers is None:
                 return self._vertices[:0]
-            rows = [(*ANCHORS[t.anchor], ALIGNS[t.align], *t.offset, *t.colour) for _, t in group]
         strings = [t.value if not t.wrap else self._wrap(atlas, t, ratio) for _, t in group]
-        signature = (strings, rows, frame.viewport, ratio, atlas)  # the atlas by identity
+        signature = (strings, style, frame.viewport, ratio, atlas)  # the atlas by identity
         reused = self._reuse(key, signature)
         if reused is not None:
             return reused
-        table = np.array(rows, np.float32)
-        vertices = layout(
-            atlas,
-            strings,
-            table[:, 0:2],
-            table[:, 3:5] * ratio,
-            table[:, 2],
-            pack_colours(table[:, 5:9]),
-            frame.viewport,
-        )
+        anchors, offsets, aligns, colours = numbers
+        vertices = layout(atlas, strings, anchors, offsets, aligns, colours, frame.viewport)
         return self._keep(key, signature, vertices)
+
+    def _numbers(
+        self,
+        frame: Frame,
+        key: tuple[str | None, int],
+        group: list[tuple[int, ScreenText]],
+        style: list[tuple[Any, ...]],
+        ratio: float,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+        """Anchors, offsets in pixels, align fractions and packed colours of ``style``;
+        last frame's arrays when it is the same; None if an anchor or align is unknown."""
+        cached = self._styles.get(key)
+        if cached is not None and cached[0] == style and cached[1] == ratio:
+            self._styling[key] = cached
+            return cached[2]
+        try:
+            rows = [(*ANCHORS[a], ALIGNS[al], *o, *c) for a, al, o, c in style]
+        except KeyError:
+            return None
+        table = np.array(rows, np.float32).reshape(-1, 9)
+        numbers = (table[:, 0:2], table[:, 3:5] * ratio, table[:, 2], pack_colours(table[:, 5:9]))
+        self._styling[key] = (style, ratio, numbers)
+        return numbers
 
     def _prepare_images(self, frame: Frame, ratio: float, chunks: list[np.ndarray]) -> None:
         by_texture: dict[str, list[tuple[int, ScreenImage]]] = {}
@@ -331,6 +355,8 @@ class HudPass(RenderPass):
         self._wrapped.clear()
         self._laid.clear()
         self._laying.clear()
+        self._styles.clear()
+        self._styling.clear()
         self._chunks, self._written = [], None
         if self._stream is not None:
             self._stream.release()
