@@ -316,6 +316,7 @@ ASSET_WORDS = {
     "heightmap": "a heightmap file (.raw or grayscale .png)",
     "model": "a model file (.gltf, .glb or .obj)",
     "sound": "a sound file (.wav or .ogg)",
+    "font": "a font file (.ttf or .otf)",
 }
 
 

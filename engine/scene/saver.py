@@ -111,7 +111,7 @@ def collect_resources(entities: list[EntityDef], schema: Schema = BUILTIN) -> Re
             spec = schema[key]
             for field in spec.fields:
                 for kind, path, _ in field.type.assets(values[field.key]):
-                    if kind in words:  # sounds are not preloaded: nothing to list
+                    if kind in words:  # sounds and fonts are never preloaded
                         found[words[kind]][path] = None
                 if isinstance(field.type, Program) and values[field.key]:
                     shaders[values[field.key]] = None

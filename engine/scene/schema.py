@@ -34,6 +34,8 @@ from engine.components import (
     PassSettings,
     ReflectionProbe,
     Reflective,
+    ScreenImage,
+    ScreenText,
     Skybox,
     Sound,
     Sway,
@@ -504,6 +506,16 @@ COMPONENT_SPECS: tuple[ComponentSpec, ...] = (
         "sound",
         Sound,
         doc="a sound the entity makes: an effect or music, positional or everywhere",
+    ),
+    component_spec(
+        "text",
+        ScreenText,
+        doc="a string over the picture (a score): anchored, sized in points, drawn by hud",
+    ),
+    component_spec(
+        "image",
+        ScreenImage,
+        doc="an image over the picture (an icon): anchored, sized in points, drawn by hud",
     ),
     component_spec(
         "pass_settings",

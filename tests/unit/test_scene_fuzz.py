@@ -86,6 +86,7 @@ REAL_ASSETS = {
     "heightmap": ["heightmaps/terrain.raw"],
     "model": ["models/crate.glb", "models/rock.obj"],
     "sound": ["sounds/pickup.wav", "sounds/music.ogg"],
+    "font": [""],  # no font ships with the assets: "" is the system font
 }
 
 

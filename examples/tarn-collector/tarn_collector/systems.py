@@ -99,10 +99,10 @@ class ScoreboardSystem(esper.Processor):
 
 def set_text(ctx: FrameContext, name: str, value: str, visible: bool | None = None) -> None:
     """Set a HUD text entity's string (and visibility), if the scene has it."""
-    from engine.components import Text
+    from engine.components import ScreenText
 
     entity = ctx.entity(name)
-    text = ctx.world.try_component(entity, Text) if entity is not None else None
+    text = ctx.world.try_component(entity, ScreenText) if entity is not None else None
     if text is None:
         return
     text.value = value
