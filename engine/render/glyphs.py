@@ -41,8 +41,12 @@ class GlyphAtlas:
     :meth:`glyphs` maps code points to ids, baking the new ones.
     """
 
+    max_size = MAX_SIZE  # texels a side the atlas may grow to (a test makes it small)
+
     def __init__(self, ctx: moderngl.Context, font: Font, size_px: int) -> None:
         self.ctx = ctx
+        self._full = False
+        self.generation = 0  # grows when the texture is remade (bigger)
         self.font = font
         self.size_px = size_px
         ascent, descent = _metrics(font)
@@ -61,7 +65,6 @@ class GlyphAtlas:
         replacement = self._bake_all(["?"])[0]
         assert replacement == REPLACEMENT
         self._ids[ord("?")] = REPLACEMENT
-        self.generation = 0  # grows when the texture is remade (bigger)
         self._corners = np.zeros((0, 4, 5), np.float32)
         self.inked = np.zeros(0, bool)  # per glyph: has it ink? (kept with the corners)
         self._corners_key: tuple[int, int] | None = None
@@ -136,13 +139,16 @@ class GlyphAtlas:
             return self._add(float(advance), (0, 0, 0, 0), (0, 0, 0, 0))  # a space
         if not char.isspace() and _mask_key(self.font, char) == self._missing:
             return REPLACEMENT  # the font draws its missing-glyph box: show "?" instead
-        x, y = self._place(w, h)
+        placed = self._place(w, h)
+        if placed is None:
+            return REPLACEMENT  # the atlas is as large as it may grow: "?" from now on
+        x, y = placed
         cell = Image.new("L", (w, h), 0)
         ImageDraw.Draw(cell).text((-left, -top), char, font=self.font, fill=255)
         self.image[y : y + h, x : x + w] = np.asarray(cell, np.uint8)
         return self._add(float(advance), (left, top, w, h), (x, y, x + w, y + h))
 
-    def _place(self, w: int, h: int) -> tuple[int, int]:
+    def _place(self, w: int, h: int) -> tuple[int, int] | None:
         """Where a w x h glyph goes: along the current shelf, on a new one, or after growing."""
         while True:
             x, y, shelf_h = self._shelf
@@ -152,13 +158,22 @@ class GlyphAtlas:
             if y + h + PAD <= height and x + w + PAD <= width:
                 self._shelf = (x + w + PAD, y, max(shelf_h, h))
                 return x, y
-            self._grow()
+            if not self._grow():
+                return None
 
-    def _grow(self) -> None:
+    def _grow(self) -> bool:
         """Double the atlas (a new texture: the only time the atlas makes a GL object)."""
         height, width = self.image.shape
-        if max(height, width) >= MAX_SIZE:
-            raise RuntimeError(f"glyph atlas for {self.size_px} px text is full ({width}x{height})")
+        if max(height, width) * 2 > self.max_size:
+            if not self._full:
+                self._full = True
+                log.warning(
+                    "the glyph atlas for %d px text is full (%dx%d): new characters show as ?",
+                    self.size_px,
+                    width,
+                    height,
+                )
+            return False
         grown = np.zeros((height * 2, width * 2), np.uint8)
         grown[:height, :width] = self.image
         self.image = grown
@@ -166,6 +181,7 @@ class GlyphAtlas:
         self.texture = self._make_texture()
         self.generation += 1
         log.debug("glyph atlas for %d px text grown to %dx%d", self.size_px, *grown.shape[::-1])
+        return True
 
     def _make_texture(self) -> moderngl.Texture:
         height, width = self.image.shape

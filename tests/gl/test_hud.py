@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from engine.components import Camera, Name, OverlayState, ScreenImage, ScreenText
+from engine.render.glyphs import REPLACEMENT, GlyphAtlas
 from engine.render.hud_layout import ANCHORS
 from engine.render.passes.hud import HudPass
 from engine.render.pipeline import Pipeline
@@ -24,6 +25,7 @@ from engine.render.stream import QuadStream
 from engine.render.target import OffscreenTarget
 from engine.renderer import Renderer
 from engine.resources.finder import AssetFinder
+from engine.resources.fonts import open_font, system_font_path
 from engine.resources.manager import ResourceManager
 from engine.world import World
 from game.still import StillOptions, render_still
@@ -360,3 +362,19 @@ def test_a_number_set_as_the_value_is_shown_as_text(ctx, hud, scene):
     text.value = 0  # type: ignore[assignment]
     assert text.value == "0"
     np.testing.assert_array_equal(draw(ctx, hud, scene), zero)
+
+
+def test_a_full_atlas_shows_new_characters_as_question_marks(ctx, caplog):
+    atlas = GlyphAtlas(ctx, open_font(system_font_path(), 64), 64)
+    atlas.max_size = 256  # as large as it starts: no room to grow
+    try:
+        letters = np.array([ord(c) for c in string.ascii_letters + "àáâãäåçèéêëìíîïñòóôõö"])
+        with caplog.at_level(logging.WARNING, logger="engine.render.glyphs"):
+            ids = atlas.glyphs(letters)
+        baked = ids[ids != REPLACEMENT]
+        assert baked.size > 10 and (ids == REPLACEMENT).any(), "some baked, the rest '?'"
+        assert np.unique(baked).size == baked.size
+        assert len([r for r in caplog.records if "is full" in r.getMessage()]) == 1
+        assert atlas.texture.size == (256, 256)
+    finally:
+        atlas.release()
