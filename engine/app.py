@@ -37,6 +37,7 @@ from engine.components import (
 )
 from engine.controls import HELP_LINES, Controls
 from engine.errors import TarnError
+from engine.gamepads import open_gamepads
 from engine.gameplay.commands import Commands
 from engine.gameplay.context import Clicked, FrameContext, Services
 from engine.gameplay.events import Events
@@ -45,7 +46,7 @@ from engine.gameplay.runner import SystemRunner
 from engine.gameplay.stages import band_priority
 from engine.headless_window import open_headless
 from engine.input import InputState
-from engine.input_map import InputMap
+from engine.input_map import InputMap, plugin_bindings
 from engine.loop_stats import LoopStats, PhaseTimes
 from engine.plugins import Plugins, discover_plugins
 from engine.render.debug_views import check_view
@@ -60,6 +61,7 @@ from engine.resources.manager import ResourceManager
 from engine.resources.usage import ResourceKeys, keys_in_use, keys_of
 from engine.scene import Scene
 from engine.scene.loader import SceneLoader
+from engine.scene_switch import SceneSwitch
 from engine.screenshots import save_screenshot
 from engine.steps import Contained, step_label
 from engine.systems import LAST, engine_system_classes, install_scene_systems
@@ -125,6 +127,7 @@ class _Handles:
     presenter: Presenter | None = None
     target: SceneTarget | None = None
     audio: Audio | None = None
+    gamepads: list[Any] = field(default_factory=list)
     processors: list[esper.Processor] = field(default_factory=list)
 
 
@@ -154,6 +157,7 @@ class App:
         self.shader_roots = list(shader_roots)
         self.options = options or AppOptions()
         self.notify: Notify = notify or log.info
+        self._between: list[BetweenFrames] = []
         self.plugins = plugins
         self.scene = scene
         self.loader = loader
@@ -173,15 +177,16 @@ class App:
             services=Services(
                 screenshot=self.request_screenshot,
                 quit=self.quit,
-                play_sound=None,
+                load_scene=self.load_scene,
             ),
         )
+        self._switch = SceneSwitch()
+        self._between.append(self._switch)
         self.frames = 0
         self.stats = LoopStats()
         self.controls = Controls(self)
         self.contained = Contained()
         self.exit_status = 0  # 128 + the signal number after SIGINT or SIGTERM
-        self._between: list[BetweenFrames] = []
         self._handles = _Handles()
         self._overlay_entity: int | None = None
         self._errors_entity: int | None = None
@@ -285,12 +290,36 @@ class App:
         else:
             self._screenshot_paths.append(Path(path))
 
+    def load_scene(self, path: Path) -> None:
+        """Switch to the scene file at ``path`` between this frame and the next; a file
+        that fails keeps the running scene (a banner line says why)."""
+        self._switch.request(path)
+
+    def own_entities(self) -> list[int]:
+        """The app's own entities (overlay state, the error banner), kept by a switch."""
+        return [e for e in (self._overlay_entity, self._errors_entity) if e is not None]
+
+    def scene_switched(self, scene: Scene) -> None:
+        """A new scene replaced the world: its camera gets its controller, the scene
+        watcher follows its file."""
+        self._give_camera_its_controller()
+        for step in self._between:
+            follow = getattr(step, "follow", None)
+            if callable(follow):
+                follow(scene)
+
     def set_scene(self, scene: Scene) -> None:
         """The scene now running (a reload's): its bindings, systems and fixed step."""
         self.scene = scene
-        self.input.rebind(scene.bindings())
+        self.input.rebind(self._bindings())
         self.runner.listed = set(scene.systems or ())
         self.context.fixed_timestep = scene.fixed_timestep
+
+    def _bindings(self) -> InputMap:
+        """Defaults, then what installed systems bind, then the scene's ``[input]``."""
+        systems = self.plugins.systems.values() if self.plugins is not None else ()
+        base = plugin_bindings(systems)
+        return self.scene.bindings(base) if self.scene is not None else base
 
     def _view_size(self) -> tuple[int, int]:
         """Pixels of the view a pick is in: the window's, as the mouse reports them."""
@@ -400,6 +429,8 @@ class App:
             self._install_systems()
             self._install_overlay()
             self.controls.attach(window)
+            if not options.headless:
+                handles.gamepads = open_gamepads(self.controls)
         except BaseException:
             self.close()
             raise
@@ -411,6 +442,9 @@ class App:
             self.world.activate()
             esper.remove_processor(type(processor))
         handles.processors.clear()
+        for gamepad in handles.gamepads:
+            gamepad.close()
+        handles.gamepads.clear()
         if handles.audio is not None:
             handles.audio.close()  # every player and source it made
             handles.audio = None
@@ -469,6 +503,7 @@ class App:
             engine_owned=(*engine_system_classes(), SoundSystem),
             schema=self.plugins.schema,
         )
+        self.input.rebind(self._bindings())  # now that the installed systems are known
         self.context.ground = WorldGround(self.world, self._heightmap)
         if self.scene is not None:
             self.context.fixed_timestep = self.scene.fixed_timestep

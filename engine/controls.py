@@ -219,6 +219,10 @@ class Controls:
     def button_up(self, button: str) -> None:
         self.app.input.key_up(f"mouse:{button}")
 
+    def set_axis(self, name: str, value: float) -> None:
+        """A gamepad stick or trigger moved (``gamepad:leftx``: -1..1)."""
+        self.app.input.set_gamepad_axis(name, value)
+
     # ---- window events ----------------------------------------------------------------
 
     def on_key_press(self, symbol: int, modifiers: int) -> bool:

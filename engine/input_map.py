@@ -145,8 +145,8 @@ class InputMap:
         return InputMap(merged, {**self.axes, **(axes or {})})
 
 
-def parse_bindings(table: Any, where: str = "[input]") -> InputMap:
-    """A scene's ``[input]`` table over the defaults.
+def parse_bindings(table: Any, where: str = "[input]", base: InputMap | None = None) -> InputMap:
+    """A scene's ``[input]`` table over ``base`` (the defaults, and what plugins bind).
 
     ``jump = ["space", "gamepad:a"]`` binds an action (one name or a list);
     ``turn = { axis = ["a", "d"], gamepad = "gamepad:leftx", dead_zone = 0.2 }`` an axis,
@@ -165,7 +165,18 @@ def parse_bindings(table: Any, where: str = "[input]") -> InputMap:
             if not isinstance(names, list) or not names:
                 raise TarnError(f"{here}: expected a key name or a list of them, not {value!r}")
             actions[name] = tuple(check_name(n, here) for n in names)
-    return InputMap.default().with_bindings(actions, axes)
+    return (base or InputMap.default()).with_bindings(actions, axes)
+
+
+def plugin_bindings(systems: Iterable[type], base: InputMap | None = None) -> InputMap:
+    """``base`` with the actions installed systems bind by default (a system's
+    ``bindings = {"jump": ["space"]}``); a scene's ``[input]`` then overrides them."""
+    bindings = base or InputMap.default()
+    for cls in systems:
+        table = getattr(cls, "bindings", None)
+        if isinstance(table, Mapping) and table:
+            bindings = parse_bindings(table, f"{cls.__name__}.bindings", bindings)
+    return bindings
 
 
 def _axis(table: Mapping[str, Any], where: str) -> AxisSpec:

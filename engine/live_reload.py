@@ -200,6 +200,12 @@ class SceneReloadStep:
         self._release_unused(app)
         self._publish(app, error)
 
+    def follow(self, scene: Scene) -> None:
+        """Watch ``scene``'s file from now on (the game switched to it)."""
+        self.scene = scene
+        if self.reloader is not None:
+            self.reloader = SceneReloader(scene, self.loader, self.reloader.world, self.debounce)
+
     def _plugins(self, app: Host) -> Plugins | None:
         return self.plugins or getattr(app, "plugins", None)
 

@@ -28,6 +28,7 @@ from engine.components import Material, Water
 from engine.entries import BrokenEntry, load_group
 from engine.errors import PluginError, TarnError
 from engine.gameplay.stages import STAGES, band_priority, stage_of_class
+from engine.input_map import plugin_bindings
 from engine.ordering import find_cycle, topological
 from engine.world import World
 
@@ -71,6 +72,10 @@ def _system_class(ep: EntryPoint, cls: Any) -> type[esper.Processor]:
     if not isinstance(getattr(cls, "priority", 0), int):
         raise PluginError(f"{cls.__name__}.priority must be a whole number")
     stage_of_class(cls)
+    try:
+        plugin_bindings([cls])
+    except TarnError as exc:
+        raise PluginError(str(exc)) from None
     requires = getattr(cls, "requires", ())
     if isinstance(requires, str) or not all(isinstance(r, str | type) for r in requires):
         raise PluginError(f"{cls.__name__}.requires must be a tuple of component names")

@@ -8,9 +8,12 @@ frames every round. It is played with the crates the scene has (1x), and with 10
 100x as many (spawned from the prefab by a bench-only system), since a game's cost must
 grow with its work, not jump.
 
-Each frame is timed from one frame's start to the next, with ``ctx.finish()`` at the
-start of each, so a frame holds its own rendering; *systems* is the update phase alone
-(every system, the game's and the engine's, and their commands).
+Both are seen from one fixed camera (where the game's camera starts, looking over the
+crates; the follow rig is taken out of the game's copy), so the picture's own cost is
+the same and what differs is the game: its systems, HUD, sounds and its few more
+entities drawn. Each frame is timed from one frame's start to the next, with
+``ctx.finish()`` at the start of each, so a frame holds its own rendering; *systems* is
+the update phase alone (every system, the game's and the engine's, and their commands).
 
     python tools/bench_game.py [--frames 60] [--rounds 3] [--size 640x360] [--json out.json]
 
@@ -48,6 +51,24 @@ DRIVE = {
     ],
 }
 WARM_UP = 5  # frames left out: first compiles, first uploads
+CAMERA = (
+    "camera = { position = [2056.0, 260.0, 2990.0], pitch = -10.0, fov = 50.0, "
+    'controller = "none" }\n'
+)
+
+
+def fixed_view(source: Path, folder: Path) -> Path:
+    """A copy of a scene seen from :data:`CAMERA`, without a follow rig, beside the
+    original (so its relative paths still resolve)."""
+    lines = source.read_text(encoding="utf-8").splitlines(keepends=True)
+    kept = [
+        CAMERA if line.startswith("camera = ") else line
+        for line in lines
+        if not line.startswith("follow = ")
+    ]
+    target = source.parent / f".bench-{source.stem}.toml"
+    target.write_text("".join(kept), encoding="utf-8")
+    return target
 
 
 def install_example(site: Path) -> None:
@@ -135,13 +156,19 @@ def main(argv: list[str] | None = None) -> int:
     assert len(size) == 2
     with tempfile.TemporaryDirectory() as site:
         install_example(Path(site))
-        cases = [("demo level", DEFAULT_SCENE, 0)] + [
-            (f"collector {n}x", EXAMPLE / "scene.toml", 12 * (n - 1)) for n in (1, 10, 100)
+        demo = fixed_view(DEFAULT_SCENE, Path(site))
+        game = fixed_view(EXAMPLE / "scene.toml", Path(site))
+        cases = [("demo level", demo, 0)] + [
+            (f"collector {n}x", game, 12 * (n - 1)) for n in (1, 10, 100)
         ]
         results: dict[str, list[dict[str, float]]] = {name: [] for name, _, _ in cases}
-        for _ in range(args.rounds):
-            for name, scene, extra in cases:
-                results[name].append(play(scene, args.frames, size, extra))  # type: ignore[arg-type]
+        try:
+            for _ in range(args.rounds):
+                for name, scene, extra in cases:
+                    results[name].append(play(scene, args.frames, size, extra))  # type: ignore[arg-type]
+        finally:
+            demo.unlink()
+            game.unlink()
     table = {
         name: {k: statistics.median(r[k] for r in runs) for k in runs[0]}
         for name, runs in results.items()

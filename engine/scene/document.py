@@ -131,9 +131,10 @@ class Scene:
         )
         self.source = SceneSource(text, snapshot)
 
-    def bindings(self) -> InputMap:
-        """The scene's input bindings: the defaults with its ``[input]`` table over them."""
-        return parse_bindings(self.input, f"{self.path or self.name} [input]")
+    def bindings(self, base: InputMap | None = None) -> InputMap:
+        """The scene's input bindings: its ``[input]`` table over ``base`` (the defaults,
+        with what installed systems bind)."""
+        return parse_bindings(self.input, f"{self.path or self.name} [input]", base)
 
     def finder(self) -> AssetFinder:
         """An asset finder over this scene's folder and its asset roots (for rendering)."""

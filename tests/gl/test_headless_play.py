@@ -197,3 +197,48 @@ click = "right"
     low, high = log.clicks
     assert low.hit is not None and low.hit.kind == "terrain"  # low in the view
     assert high.hit is None  # the sky, at the top edge
+
+
+OTHER = SCENE.replace('name = "spawner"', 'name = "other"').replace(
+    'name = "sky"', 'name = "sky-2"'
+)
+
+
+class Switcher(esper.Processor):
+    """Asks for a scene switch on frame 2 (to ``target``)."""
+
+    requires = ()
+
+    def __init__(self, target: Path) -> None:
+        super().__init__()
+        self.target = target
+
+    def process(self, ctx) -> None:
+        if ctx.frame == 2:
+            ctx.load_scene(self.target)
+
+
+def test_a_system_switches_scenes_and_a_broken_one_keeps_the_game(tmp_path: Path, caplog):
+    good = tmp_path / "other.toml"
+    good.write_text(OTHER, encoding="utf-8")
+    app = scripted_app(tmp_path, "fps = 30", frames=6, scene_text=SCENE)
+    app.world.add_processor(Switcher(good), priority=25_000)
+    try:
+        assert app.run() == 0
+        assert app.world.entity_named("sky-2") is not None
+        assert app.world.entity_named("sky") is None
+        assert app.scene is not None and app.scene.name == "other"
+    finally:
+        app.world.delete()
+    broken = tmp_path / "broken.toml"
+    broken.write_text(SCENE.replace("sphere", "spear"), encoding="utf-8")
+    app = scripted_app(tmp_path, "fps = 30", frames=6, scene_text=SCENE)
+    app.world.add_processor(Switcher(broken), priority=25_000)
+    try:
+        assert app.run() == 0  # played on
+        assert app.world.entity_named("sky") is not None
+        errors = [r.getMessage() for r in caplog.records if r.levelname == "ERROR"]
+        assert len(errors) == 1 and "broken.toml:6" in errors[0] and "'spear'" in errors[0]
+        assert "Traceback" not in caplog.text
+    finally:
+        app.world.delete()

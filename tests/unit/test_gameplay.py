@@ -360,3 +360,63 @@ def test_ground_lookups_are_vectorised_and_nan_off_the_terrain(world):
     assert ground.water_depth(100.0, 100.0) == pytest.approx(20.0 - 100.0 / CELL)
     low, high = ground.bounds()
     assert low == pytest.approx([0.0, 0.0]) and high == pytest.approx([32 * CELL, 32 * CELL])
+
+
+# ---- gamepads and plugin bindings -----------------------------------------------------
+
+
+class PadTarget:
+    def __init__(self, state: InputState) -> None:
+        self.state = state
+
+    def key_down(self, name: str) -> None:
+        self.state.key_down(name)
+
+    def key_up(self, name: str) -> None:
+        self.state.key_up(name)
+
+    def set_axis(self, name: str, value: float) -> None:
+        self.state.set_gamepad_axis(name, value)
+
+
+def test_gamepad_buttons_sticks_and_dpad_reach_actions_and_axes():
+    from engine.gamepads import GamepadHandlers
+
+    bindings = parse_bindings(
+        {"jump": "gamepad:a", "move": {"axis": ["s", "w"], "gamepad": "gamepad:lefty"}}
+    )
+    state = InputState(bindings=bindings)
+    pad = GamepadHandlers(PadTarget(state))
+    pad.on_button_press(None, "a")
+    assert state.is_held("jump")
+    pad.on_button_release(None, "a")
+    assert not state.is_held("jump")
+    pad.on_stick_motion(None, "leftstick", (0.0, 1.0))
+    assert state.axis("move") == pytest.approx(1.0)
+    pad.on_dpad_motion(None, (0.0, 1.0))
+    assert state.is_held("gamepad:dpup")
+    pad.on_dpad_motion(None, (-1.0, 0.0))
+    assert state.is_held("gamepad:dpleft") and not state.is_held("gamepad:dpup")
+
+
+def test_a_plugin_binds_its_actions_and_the_scene_overrides_them():
+    from engine.input_map import plugin_bindings
+
+    class Jumper(esper.Processor):
+        bindings = {"jump": ["space"], "dash": "e"}
+
+    base = plugin_bindings([Jumper])
+    assert base.keys_for("jump") == {"space"} and base.keys_for("forward") == {"w", "up"}
+    scene = parse_bindings({"jump": "j"}, base=base)
+    assert scene.keys_for("jump") == {"j"} and scene.keys_for("dash") == {"e"}
+
+
+def test_a_plugin_system_with_bad_bindings_is_a_broken_plugin():
+    from engine.errors import PluginError
+    from engine.systems import _system_class
+
+    class Bad(esper.Processor):
+        bindings = {"jump": "spacebar"}
+
+    with pytest.raises(PluginError, match="spacebar"):
+        _system_class(SimpleNamespace(value="pkg:Bad"), Bad)  # type: ignore[arg-type]
