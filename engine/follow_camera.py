@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import esper
 import numpy as np
 
-from engine.components import Camera, Follow, Name, Transform
+from engine.components import Camera, Follow, Transform
 from engine.terrain_height import Ground
 from engine.world import World
 
@@ -50,10 +50,8 @@ class FollowCameraSystem(esper.Processor):
             place(camera, follow, target, 0.0 if first else dt, self._ground_height)
 
     def _target(self, name: str) -> Transform | None:
-        for _, (found, transform) in self.world.query(Name, Transform):
-            if found.value == name:
-                return transform
-        return None
+        entity = self.world.entity_named(name)
+        return None if entity is None else self.world.try_component(entity, Transform)
 
     def _ground_height(self, x: float, z: float) -> float | None:
         return self.ground.height(x, z) if self.ground is not None else None

@@ -28,6 +28,7 @@ class World:
         self.name = name or f"tarn-world-{uuid.uuid4().hex[:12]}"
         self.transforms = TransformStore()
         self.said: set[str] = set()  # warnings about this world given already: each once
+        self._names: tuple[list[Any], dict[str, int]] | None = None  # entity_named's index
         esper.switch_world(self.name)
 
     def activate(self) -> None:
@@ -54,11 +55,27 @@ class World:
         return bool(esper.entity_exists(entity))
 
     def entity_named(self, name: str) -> int | None:
-        """The entity whose :class:`~engine.components.Name` is ``name`` (the first one)."""
+        """The entity whose :class:`~engine.components.Name` is ``name`` (the first one).
+
+        A dict look-up: the index is rebuilt only when esper's list of names is a new
+        one (an entity or a Name was added or removed), or a name was edited in place."""
         from engine.components import Name
 
-        for entity, found in self.query_component(Name):
-            if found.value == name:
+        names = self.component_list(Name)
+        index = self._names
+        if index is None or index[0] is not names:
+            built: dict[str, int] = {}
+            for entity, each in names:
+                built.setdefault(each.value, entity)
+            index = self._names = (names, built)
+        indexed = index[1].get(name)
+        if indexed is not None:
+            current = self.try_component(indexed, Name)
+            if current is not None and current.value == name:
+                return indexed
+        for entity, each in names:  # not indexed, or renamed in place since: scan once
+            if each.value == name:
+                self._names = None
                 return entity
         return None
 
