@@ -19,17 +19,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import esper
 import moderngl
-import numpy as np
 
-from engine.audio import Audio, SoundSystem, open_audio
-from engine.camera_controller import WALK, FlyCameraController, set_mode
-from engine.clock import SceneClock
+from engine.audio import open_audio
 from engine.components import (
-    Camera,
-    FlyCamera,
-    Follow,
     FrameStats,
     Name,
     OverlayState,
@@ -38,33 +31,22 @@ from engine.components import (
 from engine.controls import HELP_LINES, Controls
 from engine.errors import TarnError
 from engine.gamepads import open_gamepads
-from engine.gameplay.commands import Commands
-from engine.gameplay.context import Clicked, FrameContext, Services
-from engine.gameplay.events import Events
-from engine.gameplay.ground import WorldGround
-from engine.gameplay.runner import SystemRunner
-from engine.gameplay.stages import band_priority
 from engine.headless_window import open_headless
-from engine.input import InputState
-from engine.input_map import InputMap, plugin_bindings
 from engine.loop_stats import LoopStats, PhaseTimes
 from engine.plugins import Plugins, discover_plugins
-from engine.render.debug_views import check_view
-from engine.render.frame import active_camera
 from engine.render.gl_calls import load_raw_gl
 from engine.render.pipeline import Pipeline
 from engine.render.present import Presenter
 from engine.render.target import SceneTarget, supported_samples
-from engine.renderer import Renderer, fewer_samples_message, frame_samples
+from engine.renderer import fewer_samples_message, frame_samples
 from engine.resources.finder import AssetFinder
 from engine.resources.manager import ResourceManager
-from engine.resources.usage import ResourceKeys, keys_in_use, keys_of
 from engine.scene import Scene
 from engine.scene.loader import SceneLoader
 from engine.scene_switch import SceneSwitch
 from engine.screenshots import save_screenshot
+from engine.session import Session, setup_or_release
 from engine.steps import Contained, step_label
-from engine.systems import LAST, engine_system_classes, install_scene_systems
 from engine.window import WindowOptions, open_window
 from engine.world import World
 
@@ -111,9 +93,16 @@ def build_app_pipeline(passes: Sequence[str] | None, plugins: Plugins | None = N
     return Pipeline.build(passes, None if plugins is None else plugins.passes, overlays=True)
 
 
-def setup_or_release(pipeline: Pipeline, ctx: moderngl.Context, resources: ResourceManager) -> None:
-    """Set ``pipeline`` up; if any pass fails, it releases what was made (PipelineError)."""
-    pipeline.setup(ctx, resources)
+def _through(name: str) -> Any:
+    """An attribute of the app that is its session's (read and written through)."""
+
+    def get(app: App) -> Any:
+        return getattr(app.session, name)
+
+    def put(app: App, value: Any) -> None:
+        setattr(app.session, name, value)
+
+    return property(get, put)
 
 
 @dataclass
@@ -122,13 +111,9 @@ class _Handles:
 
     window: Any = None
     ctx: moderngl.Context | None = None
-    resources: ResourceManager | None = None
-    renderer: Renderer | None = None
     presenter: Presenter | None = None
     target: SceneTarget | None = None
-    audio: Audio | None = None
     gamepads: list[Any] = field(default_factory=list)
-    processors: list[esper.Processor] = field(default_factory=list)
 
 
 class App:
@@ -158,28 +143,10 @@ class App:
         self.options = options or AppOptions()
         self.notify: Notify = notify or log.info
         self._between: list[BetweenFrames] = []
-        self.plugins = plugins
-        self.scene = scene
-        self.loader = loader
-        self.input = InputState(
-            bindings=scene.bindings() if scene is not None else InputMap.default()
-        )
-        self.clock = SceneClock()
-        self.events = Events()
-        self.commands = Commands(world, self._build_entity, self._despawned)
-        self.runner = SystemRunner(world)
-        self.context = FrameContext(
-            world,
-            self.clock,
-            self.input,
-            self.commands,
-            self.events,
-            services=Services(
-                screenshot=self.request_screenshot,
-                quit=self.quit,
-                load_scene=self.load_scene,
-            ),
-        )
+        self.session = Session(world, plugins, scene, loader)
+        services = self.session.services
+        services.screenshot, services.quit = self.request_screenshot, self.quit
+        services.load_scene, services.view_size = self.load_scene, self._view_size
         self._switch = SceneSwitch()
         self._between.append(self._switch)
         self.frames = 0
@@ -210,30 +177,41 @@ class App:
             raise TarnError("the app's window is not open")
         return self._handles.ctx
 
+    # The game side lives in the session; these read through to it.
+    plugins = _through("plugins")
+    scene = _through("scene")
+    loader = _through("loader")
+    input = _through("input")
+    clock = _through("clock")
+    events = _through("events")
+    commands = _through("commands")
+    context = _through("context")
+    runner = _through("runner")
+
     @property
     def resources(self) -> ResourceManager:
-        if self._handles.resources is None:
+        if not self.session.is_open:
             raise TarnError("the app's window is not open")
-        return self._handles.resources
+        return self.session.resources
 
     @property
     def pipeline(self) -> Pipeline:
-        if self._handles.renderer is None:
+        if not self.session.is_open:
             raise TarnError("the app's window is not open")
-        return self._handles.renderer.pipeline
+        return self.session.pipeline
 
     @property
     def debug_view(self) -> str:
         """How frames are shaded: ``lit`` (the game), or a debug view (F4 cycles them)."""
-        if self._handles.renderer is None:
+        if not self.session.is_open:
             raise TarnError("the app's window is not open")
-        return self._handles.renderer.debug_view
+        return self.session.debug_view
 
     @debug_view.setter
     def debug_view(self, view: str) -> None:
-        if self._handles.renderer is None:
+        if not self.session.is_open:
             raise TarnError("the app's window is not open")
-        self._handles.renderer.debug_view = check_view(view)
+        self.session.debug_view = view
 
     @property
     def overlay(self) -> OverlayState:
@@ -252,17 +230,9 @@ class App:
         did); if that fails it is released and the old one keeps drawing. Passes both share
         keep their on/off state and GPU timing stays as it was; the old one is then released.
         """
-        if self._handles.renderer is None:
+        if not self.session.is_open:
             raise TarnError("the app's window is not open")
-        old = self._handles.renderer.pipeline
-        if not set_up:
-            setup_or_release(pipeline, self.ctx, self.resources)
-        pipeline.measure_gpu = old.measure_gpu
-        enabled = {p.name: p.enabled for p in old.passes}
-        for render_pass in pipeline.passes:
-            render_pass.enabled = enabled.get(render_pass.name, render_pass.enabled)
-        self._handles.renderer.pipeline = pipeline
-        old.release()
+        self.session.replace_pipeline(pipeline, set_up)
 
     def add_between_frames(self, callback: BetweenFrames) -> None:
         """Run ``callback(app)`` every frame after input and before the systems.
@@ -302,7 +272,7 @@ class App:
     def scene_switched(self, scene: Scene) -> None:
         """A new scene replaced the world: its camera gets its controller, the scene
         watcher follows its file."""
-        self._give_camera_its_controller()
+        self.session.give_camera_its_controller()
         for step in self._between:
             follow = getattr(step, "follow", None)
             if callable(follow):
@@ -310,37 +280,11 @@ class App:
 
     def set_scene(self, scene: Scene) -> None:
         """The scene now running (a reload's): its bindings, systems and fixed step."""
-        self.scene = scene
-        self.input.rebind(self._bindings())
-        self.runner.listed = set(scene.systems or ())
-        self.context.fixed_timestep = scene.fixed_timestep
-
-    def _bindings(self) -> InputMap:
-        """Defaults, then what installed systems bind, then the scene's ``[input]``."""
-        systems = self.plugins.systems.values() if self.plugins is not None else ()
-        base = plugin_bindings(systems)
-        return self.scene.bindings(base) if self.scene is not None else base
+        self.session.set_scene(scene)
 
     def _view_size(self) -> tuple[int, int]:
         """Pixels of the view a pick is in: the window's, as the mouse reports them."""
         return (int(self.window.width), int(self.window.height))
-
-    def _build_entity(self, prefab: str | None, name: str, tables: Any) -> list[Any]:
-        """A spawned entity's components, checked as the scene file's would be."""
-        if self.scene is None:
-            raise TarnError("spawning from a prefab needs the scene the game plays")
-        loader = self.loader or SceneLoader(schema=self.scene.schema)
-        table = {"name": name, **({"prefab": prefab} if prefab is not None else {}), **tables}
-        return loader.entity(self.scene, table).build(self.scene.schema)
-
-    def _despawned(self, entities: list[int], delete: Callable[[], None]) -> None:
-        """Delete despawned entities; release what they used and nothing else does."""
-        used = keys_of([c for e in entities for c in self.world.components_for_entity(e)])
-        delete()
-        if self._handles.resources is None or not used:
-            return
-        listed = ResourceKeys.listed(self.scene.resources) if self.scene else ResourceKeys()
-        self.resources.sweep(keys_in_use(self.world) | listed, among=used)
 
     def refresh_stats(self, now: float, force: bool = False) -> None:
         """Copy loop and pipeline numbers into FrameStats while the stats overlay shows."""
@@ -405,8 +349,8 @@ class App:
 
     def open(self) -> None:
         options = self.options
-        if self.plugins is None:
-            self.plugins = discover_plugins()
+        if self.session.plugins is None:
+            self.session.plugins = discover_plugins()
         if options.headless:
             window, ctx = open_headless(options.size)
         else:
@@ -416,17 +360,11 @@ class App:
         handles = self._handles
         handles.window, handles.ctx = window, ctx
         try:
-            roots = self.plugins.with_shader_roots([Path(r) for r in self.shader_roots])
-            handles.resources = ResourceManager(ctx, self.assets, roots)
-            pipeline = build_app_pipeline(options.passes, self.plugins)
-            handles.renderer = Renderer(ctx, handles.resources, pipeline)
-            handles.presenter = Presenter(ctx, handles.resources)
+            pipeline = build_app_pipeline(options.passes, self.session.plugins)
             # A headless run (a script, a test) is silent by design: one info line says so.
-            handles.audio = open_audio(self.assets, enabled=not options.headless)
-            self.context.services.play_sound = handles.audio.play
-            self.context.services.geometry = handles.resources
-            self.context.services.view_size = self._view_size
-            self._install_systems()
+            audio = open_audio(self.assets, enabled=not options.headless)
+            self.session.open(ctx, self.assets, self.shader_roots, pipeline, audio)
+            handles.presenter = Presenter(ctx, self.session.resources)
             self._install_overlay()
             self.controls.attach(window)
             if not options.headless:
@@ -438,17 +376,9 @@ class App:
     def close(self) -> None:
         """Release every GL object the app made, then the window; safe to call twice."""
         handles = self._handles
-        for processor in handles.processors:
-            self.world.activate()
-            esper.remove_processor(type(processor))
-        handles.processors.clear()
         for gamepad in handles.gamepads:
             gamepad.close()
         handles.gamepads.clear()
-        if handles.audio is not None:
-            handles.audio.close()  # every player and source it made
-            handles.audio = None
-            self.context.services.play_sound = None
         if self._overlay_entity is not None:
             self.world.delete_entity(self._overlay_entity)
             self._overlay_entity = self._overlay = self._stats = None
@@ -456,20 +386,13 @@ class App:
             self.world.delete_entity(self._errors_entity)
             self._errors_entity = None
             self.contained.banner = None
-        if handles.renderer is not None:
-            handles.renderer.release()
-            handles.renderer = None
         if handles.presenter is not None:
             handles.presenter.release()
             handles.presenter = None
         if handles.target is not None:
             handles.target.release()
             handles.target = None
-        if handles.resources is not None:
-            log.debug("GPU resources at close: %s", _stats_text(handles.resources.stats()))
-            handles.resources.close()
-            log.debug("GPU resources after release: %s", _stats_text(handles.resources.stats()))
-            handles.resources = None
+        self.session.close()
         if handles.window is not None:
             handles.window.set_exclusive_mouse(False)
             handles.window.close()
@@ -477,56 +400,6 @@ class App:
             if self.options.headless and handles.ctx is not None:
                 handles.ctx.release()  # ours: no window owns a headless context
         handles.ctx = None
-
-    def _install_systems(self) -> None:
-        """The camera controller first (input stage: the view is final before anything
-        reads it), then the engine's and every installed system in its stage and order;
-        the runner decides each frame which of them this scene runs."""
-        self.world.activate()
-        if esper.get_processor(FlyCameraController) is None:
-            # Heights through whichever manager is open now: the camera keeps off the ground.
-            controller = FlyCameraController(self.input, self._heightmap)
-            self.world.add_processor(controller, priority=band_priority("input", 0))
-            self._handles.processors.append(controller)
-        assert self.plugins is not None
-        installed = install_scene_systems(self.world, lambda: self.resources, self.plugins.systems)
-        for _name, processor in installed:
-            self._handles.processors.append(processor)
-        if self._handles.audio is not None and esper.get_processor(SoundSystem) is None:
-            sounds = SoundSystem(self.world, self._handles.audio)
-            self.world.add_processor(sounds, priority=band_priority("before_render", LAST + 1))
-            self._handles.processors.append(sounds)
-        self.runner = SystemRunner(
-            self.world,
-            names={cls: name for name, cls in self.plugins.systems.items()},
-            listed=(self.scene.systems or ()) if self.scene is not None else (),
-            engine_owned=(*engine_system_classes(), SoundSystem),
-            schema=self.plugins.schema,
-        )
-        self.input.rebind(self._bindings())  # now that the installed systems are known
-        self.context.ground = WorldGround(self.world, self._heightmap)
-        if self.scene is not None:
-            self.context.fixed_timestep = self.scene.fixed_timestep
-        self._give_camera_its_controller()
-
-    def _give_camera_its_controller(self) -> None:
-        """The active camera gets the fly (or walk) controller its scene asks for, unless
-        it says ``controller = "none"`` or a follow rig drives it."""
-        camera = active_camera(self.world)
-        for entity, cam in self.world.query_component(Camera):
-            if cam is not camera or cam.controller == "none":
-                continue
-            if self.world.try_component(entity, Follow) is not None:
-                continue
-            fly = self.world.try_component(entity, FlyCamera)
-            if fly is None:
-                fly = FlyCamera()
-                self.world.add_component(entity, fly)
-            if cam.controller == "walk" and fly.mode != WALK:
-                set_mode(fly, WALK)
-
-    def _heightmap(self, name: str) -> np.ndarray:
-        return self.resources.heightmap(name)
 
     def _install_overlay(self) -> None:
         self._overlay = OverlayState(help=self.options.show_help, help_lines=list(HELP_LINES))
@@ -556,10 +429,7 @@ class App:
             self.contain(step_label(callback), functools.partial(callback, self))
         after_between = time.perf_counter()
 
-        self.input.begin_frame(dt)
-        self.clock.advance(dt)
-        self._process_systems()
-        self.input.end_frame()
+        self.session.update(dt, self.contain)
         self.refresh_stats(after_between)
         after_systems = time.perf_counter()
         if self._quit:
@@ -571,8 +441,8 @@ class App:
             return
         target = self._target(size)
         self.overlay.pixel_ratio = size[0] / max(1, handles.window.width)
-        assert handles.renderer is not None and handles.presenter is not None
-        handles.renderer.draw(self.world, target.framebuffer, target.size, self.clock.time)
+        assert handles.presenter is not None
+        self.session.draw(target.framebuffer, target.size)
         target.resolve()  # screen and screenshot both show the resolved picture
         if self._screenshot:
             self._screenshot = False
@@ -608,28 +478,6 @@ class App:
         if self.options.max_frames is not None and self.frames >= self.options.max_frames:
             self.notify(f"drew {self.frames} frames; quitting")
             self.quit()
-
-    def _process_systems(self) -> None:
-        """Every system of the frame, stage by stage, each contained on its own: one that
-        raises shows on the banner while the others (the camera, the water) run on."""
-        self.context.frame = self.frames
-        if self.context.ground is not None:
-            self.context.ground.refresh()
-        self._send_clicks()
-        self.runner.run(self.context, self.contain)
-        self.events.next_frame()
-
-    def _send_clicks(self) -> None:
-        """A click this frame becomes a :class:`Clicked` event with what is under it (a
-        pointer game's clicks; with mouse-look the pointer is the view's centre)."""
-        for name in self.input.keys_pressed:
-            if not name.startswith("mouse:"):
-                continue
-            x, y = self.input.mouse_x, self.input.mouse_y
-            if self.input.captured:
-                x, y = self.window.width / 2.0, self.window.height / 2.0
-            hit = self.context.pick(x, y)
-            self.events.send(Clicked(name.removeprefix("mouse:"), x, y, hit))
 
     def samples(self) -> int:
         """Samples a pixel the next frame gets (``--msaa``, the scene's, or the default)."""
@@ -686,7 +534,3 @@ class App:
     def _save_screenshot(self, target: SceneTarget) -> None:
         path = save_screenshot(target.read_image(), self.options.screenshot_dir)
         self.notify(f"screenshot saved to {path.resolve()}")
-
-
-def _stats_text(stats: dict[str, dict[str, int]]) -> str:
-    return ", ".join(f"{kind} {v['count']} ({v['bytes']} B)" for kind, v in stats.items())

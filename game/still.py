@@ -10,28 +10,21 @@ from typing import Any
 
 import numpy as np
 
-from engine.clock import SceneClock
 from engine.components import Camera, Material, ScreenImage, ScreenText, Skybox
 from engine.errors import TarnError
-from engine.gameplay.commands import Commands
-from engine.gameplay.context import FrameContext
-from engine.gameplay.events import Events
-from engine.gameplay.ground import WorldGround
-from engine.gameplay.runner import SystemRunner, fail_naming
+from engine.gameplay.runner import fail_naming
 from engine.headless import create_headless_context
-from engine.input import InputState
 from engine.plugins import Plugins, discover_plugins
 from engine.render.gl_calls import load_raw_gl
 from engine.render.pass_base import is_overlay
 from engine.render.passes.light_radii import LightRadiiPass
 from engine.render.pipeline import Pipeline
 from engine.render.target import SceneTarget
-from engine.renderer import Renderer, fewer_samples_message, frame_samples
+from engine.renderer import fewer_samples_message, frame_samples
 from engine.resources.finder import AssetFinder
-from engine.resources.manager import ResourceManager
 from engine.scene import Scene
 from engine.scene.runtime import build_pipeline, preload, require_camera, warn_undrawn
-from engine.systems import engine_system_classes, install_scene_systems
+from engine.session import Session
 from engine.world import World
 from game import demo, paths
 
@@ -72,93 +65,73 @@ def render_still(
     shows what a playing game shows at that time.
     """
     plugins = discover_plugins() if plugins is None else plugins
-    shader_roots = plugins.with_shader_roots(options.shader_roots)
     ctx = create_headless_context()
     world = World()
-    resources: ResourceManager | None = None
-    renderer: Renderer | None = None
+    session = Session(world, plugins)
     target: SceneTarget | None = None
-    listed: list[str] | None = None  # the scene's [scene] systems
+    scene: Scene | None = None
     try:
         if build is None:
             loader = plugins.loader(options.asset_roots, options.shader_roots)
             scene = loader.load(options.scene or DEFAULT_SCENE)
-            listed = scene.systems
             require_camera(scene, camera_given=bool(options.camera or options.camera_changes))
             finder = scene.finder()
             pipeline = build_pipeline(scene, plugins.passes, overlays=options.overlays)
             warn_undrawn(scene, pipeline.names, plugins.passes)
             setup_scene(world, scene, finder, options)
-            resources = ResourceManager(ctx, finder, shader_roots)
-            preload(scene, resources)
+            session.set_scene(scene)
         else:
             finder = AssetFinder(options.asset_roots)
             sky = demo.SKY
             if options.skybox_dir is not None:
                 sky = mount_skybox(finder, options.skybox_dir)
             build(world, options, sky)
-            resources = ResourceManager(ctx, finder, shader_roots)
             pipeline = Pipeline.build(list(DEFAULT_PASSES), plugins.passes, options.overlays)
-        extra = []
-        if options.debug_view == "light_radii" and "light_radii" not in pipeline.names:
-            # its circles are an overlay pass's, there with the window's overlays
-            pipeline = Pipeline([*pipeline.passes, LightRadiiPass()])
-            extra = ["light_radii"]
-        if options.passes is not None:
-            overlays = [p.name for p in pipeline.passes if is_overlay(p)]
-            pipeline.only([*options.passes, *extra, *(overlays if options.overlays else [])])
         if options.edit is not None:
             options.edit(world)
-        hud = plugins.passes.get("hud")
-        if hud is not None and "hud" not in pipeline.names and _has_hud(world):
-            # A scene's HUD (its text and image entities) is part of its picture, as in
-            # the window; the other overlays are the window's and come with --overlays.
-            pipeline = Pipeline([*pipeline.passes, hud()])
-        renderer = Renderer(ctx, resources, pipeline)
-        renderer.debug_view = options.debug_view
-        clock = SceneClock(time=options.time)
-        install_scene_systems(world, lambda: resources, plugins.systems)
-        run_systems(world, resources, plugins, clock, listed)
+        pipeline = _still_pipeline(pipeline, options, plugins, world)
+        session.open(ctx, finder, options.shader_roots, pipeline, fly_camera=False)
+        if scene is not None:
+            preload(scene, session.resources)
+        session.debug_view = options.debug_view
+        # Every system once, as a frame of play would run them at --time (no input, no
+        # fixed steps); one that raises fails the still, named.
+        session.clock.time = options.time
+        session.update(0.0, fail_naming)
         samples = frame_samples(ctx, world, options.msaa)
         fewer = fewer_samples_message(ctx, world, options.msaa)
         if fewer is not None:
             log.warning("%s", fewer)
         target = SceneTarget(ctx, options.size, samples, load_raw_gl(ctx))
-        renderer.draw(world, target.framebuffer, options.size, clock.time)
+        session.draw(target.framebuffer, options.size)
         target.resolve()  # the picture saved is the anti-aliased one, as on screen
         return target.read_image()
     finally:
         if target is not None:
             target.release()
-        if renderer is not None:
-            renderer.release()
-        if resources is not None:
-            resources.close()
+        session.close()
         world.delete()
         ctx.release()
 
 
-def run_systems(
-    world: World,
-    resources: ResourceManager,
-    plugins: Plugins,
-    clock: SceneClock,
-    listed: Sequence[str] | None,
-) -> None:
-    """Every system the scene runs, once, as a frame of play would run them at
-    ``clock.time`` (no input, no fixed steps); one that raises fails the still, named."""
-    runner = SystemRunner(
-        world,
-        names={cls: name for name, cls in plugins.systems.items()},
-        listed=listed or (),
-        engine_owned=engine_system_classes(),
-        schema=plugins.schema,
-    )
-    commands = Commands(world)
-    ctx = FrameContext(world, clock, InputState(), commands, Events())
-    ctx.ground = WorldGround(world, resources.heightmap)
-    ctx.ground.refresh()
-    runner.run(ctx, fail_naming)
+def _still_pipeline(
+    pipeline: Pipeline, options: StillOptions, plugins: Plugins, world: World
+) -> Pipeline:
+    """The passes a still draws: ``--passes`` only, the light radii's overlay for that
+    debug view, and the scene's HUD (part of its picture, as in the window)."""
+    extra = []
+    if options.debug_view == "light_radii" and "light_radii" not in pipeline.names:
+        # its circles are an overlay pass's, there with the window's overlays
+        pipeline = Pipeline([*pipeline.passes, LightRadiiPass()])
+        extra = ["light_radii"]
+    if options.passes is not None:
+        overlays = [p.name for p in pipeline.passes if is_overlay(p)]
+        pipeline.only([*options.passes, *extra, *(overlays if options.overlays else [])])
+    hud = plugins.passes.get("hud")
+    if hud is not None and "hud" not in pipeline.names and _has_hud(world):
+        # the other overlays are the window's and come with --overlays
+        pipeline = Pipeline([*pipeline.passes, hud()])
+    return pipeline
 
 
 def _has_hud(world: World) -> bool:

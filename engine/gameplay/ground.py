@@ -25,11 +25,21 @@ class WorldGround:
 
     def __init__(self, world: World, heightmaps: Heightmaps) -> None:
         self.world = world
-        self.terrain = Ground(heightmaps)
+        self._terrain = Ground(heightmaps)
+        self._stale = True
 
     def refresh(self) -> None:
-        self.world.activate()
-        self.terrain.refresh()
+        """A new frame: the terrains are looked at again on the first question asked
+        (none asked, none read: a still or a game that never asks pays nothing)."""
+        self._stale = True
+
+    @property
+    def terrain(self) -> Ground:
+        if self._stale:
+            self._stale = False
+            self.world.activate()
+            self._terrain.refresh()
+        return self._terrain
 
     def height(self, x: Array | float, z: Array | float) -> Array:
         """The highest terrain's height at each (x, z); NaN off every terrain.

@@ -20,6 +20,7 @@ TAU = 2.0 * np.pi
 class BobbingSystem(esper.Processor):
     """Set each buoy's height and roll from the water under it and the scene time."""
 
+    requires = ("buoy",)  # runs in the scenes that have buoys, and in no other
     after = ("water_flow",)  # only a tie: the water's texture moves first, as in a frame
     priority = 0
 
