@@ -23,7 +23,36 @@ from engine.render.frame import active_camera
 from engine.render.pass_base import RenderPass, is_overlay
 
 if TYPE_CHECKING:
-    from engine.app import App
+    from engine.clock import SceneClock
+    from engine.components import OverlayState
+    from engine.input import InputState
+    from engine.render.pipeline import Pipeline
+    from engine.world import World
+
+
+class ControlledApp(Protocol):
+    """What the controls drive: the window app (:class:`engine.app.App`) has all of it.
+
+    A protocol, not an import, so the app and its controls do not import each other.
+    """
+
+    world: World
+    input: InputState
+    clock: SceneClock
+    debug_view: str
+
+    @property
+    def window(self) -> Any: ...
+    @property
+    def overlay(self) -> OverlayState: ...
+    @property
+    def pipeline(self) -> Pipeline: ...
+    def notify(self, message: str) -> None: ...
+    def quit(self) -> None: ...
+    def request_screenshot(self) -> None: ...
+    def toggle_msaa(self) -> None: ...
+    def refresh_stats(self, now: float, force: bool = False) -> None: ...
+
 
 HELP_LINES = (
     "Tarn - controls",
@@ -56,7 +85,7 @@ class EventSource(Protocol):
 class Controls:
     """What each key, click and wheel turn does to the app it controls."""
 
-    def __init__(self, app: App) -> None:
+    def __init__(self, app: ControlledApp) -> None:
         self.app = app
         self.commands: dict[str, Callable[[], None]] = self._command_keys()
         self._first_input = True
