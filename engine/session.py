@@ -128,18 +128,23 @@ class Session:
         pipeline: Pipeline,
         audio: Audio | None = None,
         fly_camera: bool = True,
+        prepare: Callable[[ResourceManager], None] | None = None,
     ) -> None:
         """Make the resources and the renderer on ``ctx`` and install the systems.
 
         ``audio`` (None: silence) plays the scene's sounds and ``ctx.play_sound``;
-        ``fly_camera`` installs the fly and walk camera controller (a window's). If
-        anything fails, what was made is released and the error goes on.
+        ``fly_camera`` installs the fly and walk camera controller (a window's);
+        ``prepare`` loads what must load before the passes are set up (a scene's
+        resources, so a broken asset or shader is named as itself). If anything fails,
+        what was made is released and the error goes on.
         """
         if self.plugins is None:
             self.plugins = discover_plugins()
         try:
             roots = self.plugins.with_shader_roots([Path(r) for r in shader_roots])
             self._resources = ResourceManager(ctx, finder, roots)
+            if prepare is not None:
+                prepare(self._resources)
             self._renderer = Renderer(ctx, self._resources, pipeline)
             self._audio = audio
             self.services.play_sound = audio.play if audio is not None else None
@@ -152,8 +157,7 @@ class Session:
     def close(self) -> None:
         """Uninstall the systems and release every GL object and player; safe twice."""
         for processor in self._processors:
-            self.world.activate()
-            esper.remove_processor(type(processor))
+            self.world.remove_processor(type(processor))
         self._processors.clear()
         if self._audio is not None:
             self._audio.close()  # every player and source it made

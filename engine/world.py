@@ -29,6 +29,7 @@ class World:
         self.transforms = TransformStore()
         self.said: set[str] = set()  # warnings about this world given already: each once
         self._names: tuple[list[Any], dict[str, int]] | None = None  # entity_named's index
+        self._processors: list[esper.Processor] = []  # in running order
         esper.switch_world(self.name)
 
     def activate(self) -> None:
@@ -127,8 +128,23 @@ class World:
         return list(esper.get_entities())
 
     def add_processor(self, processor: esper.Processor, priority: int = 0) -> None:
+        """Add a system at ``priority`` (higher runs first); :meth:`processors` lists
+        them in running order, as esper keeps them but through no private name."""
         self.activate()
         esper.add_processor(processor, priority)
+        self._processors = sorted(
+            [p for p in self._processors if type(p) is not type(processor)] + [processor],
+            key=lambda p: -int(getattr(p, "priority", 0)),
+        )
+
+    def remove_processor(self, processor_type: type) -> None:
+        self.activate()
+        esper.remove_processor(processor_type)
+        self._processors = [p for p in self._processors if type(p) is not processor_type]
+
+    def processors(self) -> list[esper.Processor]:
+        """The systems added through this world, in running order (highest priority first)."""
+        return list(self._processors)
 
     def process(self, *args: Any) -> None:
         self.activate()
@@ -141,6 +157,7 @@ class World:
 
     def delete(self) -> None:
         """Drop the world and everything in it; switch to the default world first."""
+        self._processors = []
         if self.name in esper.list_worlds():
             esper.switch_world("default")
             esper.delete_world(self.name)

@@ -90,9 +90,15 @@ def render_still(
         if options.edit is not None:
             options.edit(world)
         pipeline = _still_pipeline(pipeline, options, plugins, world)
-        session.open(ctx, finder, options.shader_roots, pipeline, fly_camera=False)
-        if scene is not None:
-            preload(scene, session.resources)
+        loaded = scene
+        session.open(
+            ctx,
+            finder,
+            options.shader_roots,
+            pipeline,
+            fly_camera=False,
+            prepare=None if loaded is None else lambda resources: preload(loaded, resources),
+        )
         session.debug_view = options.debug_view
         # Every system once, as a frame of play would run them at --time (no input, no
         # fixed steps); one that raises fails the still, named.

@@ -41,6 +41,7 @@ from engine.plugins import discover_plugins  # noqa: E402
 from engine.world import World  # noqa: E402
 from game import paths  # noqa: E402
 from game.still import DEFAULT_SCENE  # noqa: E402
+from tools.example_site import declare  # noqa: E402
 
 EXAMPLE = ROOT / "examples" / "tarn-collector"
 DRIVE = {
@@ -73,17 +74,7 @@ def fixed_view(source: Path, folder: Path) -> Path:
 
 def install_example(site: Path) -> None:
     """Make the example importable with its entry points, without pip."""
-    import tomllib
-
-    project = tomllib.loads((EXAMPLE / "pyproject.toml").read_text())["project"]
-    info = site / "tarn_collector-0.1.0.dist-info"
-    info.mkdir(parents=True, exist_ok=True)
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: tarn-collector\nVersion: 0.1.0\n")
-    lines = []
-    for group, entries in project["entry-points"].items():
-        lines += [f"[{group}]", *(f"{k} = {v}" for k, v in entries.items()), ""]
-    (info / "entry_points.txt").write_text("\n".join(lines))
-    sys.path[:0] = [str(site), str(EXAMPLE)]
+    sys.path[:0] = declare(EXAMPLE, site)
 
 
 class MoreCrates(esper.Processor):

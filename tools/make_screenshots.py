@@ -12,7 +12,9 @@ again and checks the committed files are current, within the reference tolerance
 from __future__ import annotations
 
 import argparse
+import subprocess
 import sys
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +28,7 @@ from game import paths  # noqa: E402
 from game.demo import CameraStart  # noqa: E402
 from game.still import StillOptions, render_still  # noqa: E402
 from tests.support import overlay_worlds  # noqa: E402
+from tools.example_site import child_env  # noqa: E402
 
 OUT = paths.ROOT / "docs" / "images"
 SIZE = (800, 450)
@@ -104,15 +107,39 @@ def diagram(size: tuple[int, int] = (1120, 270)) -> Image.Image:
     return image
 
 
+def played(example: str, script: str, frames: int) -> Image.Image:
+    """Frame ``frames`` of an example game played headless from an input script."""
+    root = Path(__file__).resolve().parent.parent
+    folder = root / "examples" / example
+    with tempfile.TemporaryDirectory() as temp:
+        shot, drive = Path(temp) / "shot.png", Path(temp) / "drive.toml"
+        drive.write_text(script, encoding="utf-8")
+        env = child_env(folder, Path(temp) / "site", root)
+        env.pop("DISPLAY", None)
+        subprocess.run(
+            [sys.executable, "-m", "game", "play", "--size", "640x360", "--headless",
+             "--no-hot-reload", "--scene", str(folder / "scene.toml"), "--input-script",
+             str(drive), "--frames", str(frames), "--screenshot-at", f"{frames}:{shot}"],
+            cwd=root, env=env, check=True, capture_output=True, timeout=300,
+        )  # fmt: skip
+        return Image.open(shot).convert("RGB")
+
+
+# Games played for their pictures: (example folder, input script, frame).
+GAMES = {"collector": ("tarn-collector", 'fps = 30\n[[events]]\nat = 0.0\nkey = "w"\n', 75)}
+
+
 def produce(name: str) -> Image.Image:
-    """The named picture, rendered (every GL object released) or drawn."""
+    """The named picture, rendered (every GL object released), played or drawn."""
     if name == "architecture":
         return diagram()
+    if name in GAMES:
+        return played(*GAMES[name])
     return render_still(STILLS[name])
 
 
 def names() -> list[str]:
-    return ["architecture", *STILLS]
+    return ["architecture", *STILLS, *GAMES]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,7 +1,7 @@
 """Run a world's systems for one frame: stage by stage, each system contained on its own.
 
-esper keeps the processors in priority order and the stages are priority bands
-(:mod:`engine.gameplay.stages`), so esper's list is the frame's order. Each system gets
+The world keeps its processors in priority order and the stages are priority bands
+(:mod:`engine.gameplay.stages`), so that list is the frame's order. Each system gets
 the frame context; the ``fixed_update`` stage runs as many fixed steps as scene time
 owes it; commands are applied after every stage; a system that raises is reported by
 ``contain`` and the others still run. A system that declares ``requires`` runs only
@@ -73,10 +73,8 @@ class SystemRunner:
         self._said: set[str] = set()
 
     def processors(self) -> list[esper.Processor]:
-        """The world's processors, in esper's (priority) order."""
-        self.world.activate()
-        found = getattr(esper, "_processors", None)  # esper exposes no public list
-        return list(found) if found is not None else []
+        """The world's processors, in running (priority) order."""
+        return self.world.processors()
 
     def runs(self, processor: esper.Processor) -> bool:
         """Whether this system runs in this scene now (see the module's rules)."""
