@@ -19,30 +19,35 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import esper
 import moderngl
-import numpy as np
 
-from engine.camera_controller import FlyCameraController
-from engine.clock import SceneClock
-from engine.components import Camera, FlyCamera, FrameStats, Name, OverlayState, ReloadErrors
+from engine.atomic_write import save_image
+from engine.audio import open_audio
+from engine.components import (
+    FrameStats,
+    Name,
+    OverlayState,
+    ReloadErrors,
+)
 from engine.controls import HELP_LINES, Controls
 from engine.errors import TarnError
-from engine.input import InputState
+from engine.gamepads import open_gamepads
+from engine.headless_window import open_headless
 from engine.loop_stats import LoopStats, PhaseTimes
 from engine.plugins import Plugins, discover_plugins
-from engine.render.debug_views import check_view
-from engine.render.frame import active_camera
 from engine.render.gl_calls import load_raw_gl
 from engine.render.pipeline import Pipeline
 from engine.render.present import Presenter
 from engine.render.target import SceneTarget, supported_samples
-from engine.renderer import Renderer, fewer_samples_message, frame_samples
+from engine.renderer import fewer_samples_message, frame_samples
 from engine.resources.finder import AssetFinder
 from engine.resources.manager import ResourceManager
+from engine.scene import Scene
+from engine.scene.loader import SceneLoader
+from engine.scene_switch import SceneSwitch
 from engine.screenshots import save_screenshot
+from engine.session import Session, setup_or_release
 from engine.steps import Contained, step_label
-from engine.systems import install_scene_systems
 from engine.window import WindowOptions, open_window
 from engine.world import World
 
@@ -56,8 +61,6 @@ BetweenFrames = Callable[["App"], None]
 
 __all__ = ["HELP_LINES", "App", "AppOptions", "build_app_pipeline", "setup_or_release"]
 
-CONTROLLER_PRIORITY = 1000  # the camera moves first: the view is final before systems read it
-
 
 @dataclass
 class AppOptions:
@@ -68,6 +71,8 @@ class AppOptions:
     ``max_frames`` quits after that many frames (smoke tests, benchmarks).
     ``max_dt`` caps one frame's step, so a stall never flings the camera across the map.
     ``msaa`` is the samples a pixel (None: the scene's ``antialiasing``, else the default).
+    ``headless`` plays with no window (EGL; events come only from a script) and
+    ``fixed_dt`` makes every frame the same step, so a scripted run is deterministic.
     """
 
     size: tuple[int, int] = (1280, 720)
@@ -80,6 +85,8 @@ class AppOptions:
     show_help: bool = True
     max_dt: float = 0.25
     msaa: int | None = None
+    headless: bool = False  # no window: an EGL context, nothing presented
+    fixed_dt: float | None = None  # every frame covers exactly this (input scripts, tests)
 
 
 def build_app_pipeline(passes: Sequence[str] | None, plugins: Plugins | None = None) -> Pipeline:
@@ -87,9 +94,16 @@ def build_app_pipeline(passes: Sequence[str] | None, plugins: Plugins | None = N
     return Pipeline.build(passes, None if plugins is None else plugins.passes, overlays=True)
 
 
-def setup_or_release(pipeline: Pipeline, ctx: moderngl.Context, resources: ResourceManager) -> None:
-    """Set ``pipeline`` up; if any pass fails, it releases what was made (PipelineError)."""
-    pipeline.setup(ctx, resources)
+def _through(name: str) -> Any:
+    """An attribute of the app that is its session's (read and written through)."""
+
+    def get(app: App) -> Any:
+        return getattr(app.session, name)
+
+    def put(app: App, value: Any) -> None:
+        setattr(app.session, name, value)
+
+    return property(get, put)
 
 
 @dataclass
@@ -98,11 +112,9 @@ class _Handles:
 
     window: Any = None
     ctx: moderngl.Context | None = None
-    resources: ResourceManager | None = None
-    renderer: Renderer | None = None
     presenter: Presenter | None = None
     target: SceneTarget | None = None
-    processors: list[esper.Processor] = field(default_factory=list)
+    gamepads: list[Any] = field(default_factory=list)
 
 
 class App:
@@ -123,21 +135,26 @@ class App:
         options: AppOptions | None = None,
         notify: Notify | None = None,
         plugins: Plugins | None = None,
+        scene: Scene | None = None,
+        loader: SceneLoader | None = None,
     ) -> None:
         self.world = world
         self.assets = assets
         self.shader_roots = list(shader_roots)
         self.options = options or AppOptions()
         self.notify: Notify = notify or log.info
-        self.plugins = plugins
-        self.input = InputState()
-        self.clock = SceneClock()
+        self._between: list[BetweenFrames] = []
+        self.session = Session(world, plugins, scene, loader)
+        services = self.session.services
+        services.screenshot, services.quit = self.request_screenshot, self.quit
+        services.load_scene, services.view_size = self.load_scene, self._view_size
+        self._switch = SceneSwitch()
+        self._between.append(self._switch)
         self.frames = 0
         self.stats = LoopStats()
         self.controls = Controls(self)
         self.contained = Contained()
         self.exit_status = 0  # 128 + the signal number after SIGINT or SIGTERM
-        self._between: list[BetweenFrames] = []
         self._handles = _Handles()
         self._overlay_entity: int | None = None
         self._errors_entity: int | None = None
@@ -145,6 +162,7 @@ class App:
         self._stats: FrameStats | None = None
         self._quit = False
         self._screenshot = False
+        self._screenshot_paths: list[Path] = []
         self._last_start: float | None = None
         self._msaa_off = False  # M switched anti-aliasing off for now
 
@@ -160,30 +178,41 @@ class App:
             raise TarnError("the app's window is not open")
         return self._handles.ctx
 
+    # The game side lives in the session; these read through to it.
+    plugins = _through("plugins")
+    scene = _through("scene")
+    loader = _through("loader")
+    input = _through("input")
+    clock = _through("clock")
+    events = _through("events")
+    commands = _through("commands")
+    context = _through("context")
+    runner = _through("runner")
+
     @property
     def resources(self) -> ResourceManager:
-        if self._handles.resources is None:
+        if not self.session.is_open:
             raise TarnError("the app's window is not open")
-        return self._handles.resources
+        return self.session.resources
 
     @property
     def pipeline(self) -> Pipeline:
-        if self._handles.renderer is None:
+        if not self.session.is_open:
             raise TarnError("the app's window is not open")
-        return self._handles.renderer.pipeline
+        return self.session.pipeline
 
     @property
     def debug_view(self) -> str:
         """How frames are shaded: ``lit`` (the game), or a debug view (F4 cycles them)."""
-        if self._handles.renderer is None:
+        if not self.session.is_open:
             raise TarnError("the app's window is not open")
-        return self._handles.renderer.debug_view
+        return self.session.debug_view
 
     @debug_view.setter
     def debug_view(self, view: str) -> None:
-        if self._handles.renderer is None:
+        if not self.session.is_open:
             raise TarnError("the app's window is not open")
-        self._handles.renderer.debug_view = check_view(view)
+        self.session.debug_view = view
 
     @property
     def overlay(self) -> OverlayState:
@@ -202,17 +231,9 @@ class App:
         did); if that fails it is released and the old one keeps drawing. Passes both share
         keep their on/off state and GPU timing stays as it was; the old one is then released.
         """
-        if self._handles.renderer is None:
+        if not self.session.is_open:
             raise TarnError("the app's window is not open")
-        old = self._handles.renderer.pipeline
-        if not set_up:
-            setup_or_release(pipeline, self.ctx, self.resources)
-        pipeline.measure_gpu = old.measure_gpu
-        enabled = {p.name: p.enabled for p in old.passes}
-        for render_pass in pipeline.passes:
-            render_pass.enabled = enabled.get(render_pass.name, render_pass.enabled)
-        self._handles.renderer.pipeline = pipeline
-        old.release()
+        self.session.replace_pipeline(pipeline, set_up)
 
     def add_between_frames(self, callback: BetweenFrames) -> None:
         """Run ``callback(app)`` every frame after input and before the systems.
@@ -232,9 +253,39 @@ class App:
         """Stop after the current frame; :meth:`run` then releases everything."""
         self._quit = True
 
-    def request_screenshot(self) -> None:
-        """Save the next finished frame (overlays included) under ``screenshot_dir``."""
-        self._screenshot = True
+    def request_screenshot(self, path: Path | None = None) -> None:
+        """Save the next finished frame (overlays included): to ``path``, or under
+        ``screenshot_dir`` with a timestamped name."""
+        if path is None:
+            self._screenshot = True
+        else:
+            self._screenshot_paths.append(Path(path))
+
+    def load_scene(self, path: Path) -> None:
+        """Switch to the scene file at ``path`` between this frame and the next; a file
+        that fails keeps the running scene (a banner line says why)."""
+        self._switch.request(path)
+
+    def own_entities(self) -> list[int]:
+        """The app's own entities (overlay state, the error banner), kept by a switch."""
+        return [e for e in (self._overlay_entity, self._errors_entity) if e is not None]
+
+    def scene_switched(self, scene: Scene) -> None:
+        """A new scene replaced the world: its camera gets its controller, the scene
+        watcher follows its file."""
+        self.session.give_camera_its_controller()
+        for step in self._between:
+            follow = getattr(step, "follow", None)
+            if callable(follow):
+                follow(scene)
+
+    def set_scene(self, scene: Scene) -> None:
+        """The scene now running (a reload's): its bindings, systems and fixed step."""
+        self.session.set_scene(scene)
+
+    def _view_size(self) -> tuple[int, int]:
+        """Pixels of the view a pick is in: the window's, as the mouse reports them."""
+        return (int(self.window.width), int(self.window.height))
 
     def refresh_stats(self, now: float, force: bool = False) -> None:
         """Copy loop and pipeline numbers into FrameStats while the stats overlay shows."""
@@ -299,22 +350,26 @@ class App:
 
     def open(self) -> None:
         options = self.options
-        if self.plugins is None:
-            self.plugins = discover_plugins()
-        window, ctx = open_window(
-            WindowOptions(options.size, options.title, options.fullscreen, options.vsync)
-        )
+        if self.session.plugins is None:
+            self.session.plugins = discover_plugins()
+        if options.headless:
+            window, ctx = open_headless(options.size)
+        else:
+            window, ctx = open_window(
+                WindowOptions(options.size, options.title, options.fullscreen, options.vsync)
+            )
         handles = self._handles
         handles.window, handles.ctx = window, ctx
         try:
-            roots = self.plugins.with_shader_roots([Path(r) for r in self.shader_roots])
-            handles.resources = ResourceManager(ctx, self.assets, roots)
-            pipeline = build_app_pipeline(options.passes, self.plugins)
-            handles.renderer = Renderer(ctx, handles.resources, pipeline)
-            handles.presenter = Presenter(ctx, handles.resources)
-            self._install_systems()
+            pipeline = build_app_pipeline(options.passes, self.session.plugins)
+            # A headless run (a script, a test) is silent by design: one info line says so.
+            audio = open_audio(self.assets, enabled=not options.headless)
+            self.session.open(ctx, self.assets, self.shader_roots, pipeline, audio)
+            handles.presenter = Presenter(ctx, self.session.resources)
             self._install_overlay()
             self.controls.attach(window)
+            if not options.headless:
+                handles.gamepads = open_gamepads(self.controls)
         except BaseException:
             self.close()
             raise
@@ -322,10 +377,9 @@ class App:
     def close(self) -> None:
         """Release every GL object the app made, then the window; safe to call twice."""
         handles = self._handles
-        for processor in handles.processors:
-            self.world.activate()
-            esper.remove_processor(type(processor))
-        handles.processors.clear()
+        for gamepad in handles.gamepads:
+            gamepad.close()
+        handles.gamepads.clear()
         if self._overlay_entity is not None:
             self.world.delete_entity(self._overlay_entity)
             self._overlay_entity = self._overlay = self._stats = None
@@ -333,47 +387,20 @@ class App:
             self.world.delete_entity(self._errors_entity)
             self._errors_entity = None
             self.contained.banner = None
-        if handles.renderer is not None:
-            handles.renderer.release()
-            handles.renderer = None
         if handles.presenter is not None:
             handles.presenter.release()
             handles.presenter = None
         if handles.target is not None:
             handles.target.release()
             handles.target = None
-        if handles.resources is not None:
-            log.debug("GPU resources at close: %s", _stats_text(handles.resources.stats()))
-            handles.resources.close()
-            log.debug("GPU resources after release: %s", _stats_text(handles.resources.stats()))
-            handles.resources = None
+        self.session.close()
         if handles.window is not None:
             handles.window.set_exclusive_mouse(False)
             handles.window.close()
             handles.window = None
+            if self.options.headless and handles.ctx is not None:
+                handles.ctx.release()  # ours: no window owns a headless context
         handles.ctx = None
-
-    def _install_systems(self) -> None:
-        """Camera controller first (the view must be final before anything reads it), then
-        every installed system in its declared order."""
-        self.world.activate()
-        if esper.get_processor(FlyCameraController) is None:
-            # Heights through whichever manager is open now: the camera keeps off the ground.
-            controller = FlyCameraController(self.input, self._heightmap)
-            self.world.add_processor(controller, priority=CONTROLLER_PRIORITY)
-            self._handles.processors.append(controller)
-        assert self.plugins is not None
-        installed = install_scene_systems(self.world, lambda: self.resources, self.plugins.systems)
-        for _name, processor in installed:
-            self._handles.processors.append(processor)
-        camera = active_camera(self.world)
-        if not any(cam is camera for _, (cam, _fly) in self.world.query(Camera, FlyCamera)):
-            for entity, cam in self.world.query_component(Camera):
-                if cam is camera:
-                    self.world.add_component(entity, FlyCamera())
-
-    def _heightmap(self, name: str) -> np.ndarray:
-        return self.resources.heightmap(name)
 
     def _install_overlay(self) -> None:
         self._overlay = OverlayState(help=self.options.show_help, help_lines=list(HELP_LINES))
@@ -392,6 +419,8 @@ class App:
         handles = self._handles
         start = time.perf_counter()
         dt = 0.0 if self._last_start is None else min(start - self._last_start, self.options.max_dt)
+        if self.options.fixed_dt is not None:
+            dt = self.options.fixed_dt
         self._last_start = start
         self.stats.frame_started(start)
 
@@ -401,10 +430,7 @@ class App:
             self.contain(step_label(callback), functools.partial(callback, self))
         after_between = time.perf_counter()
 
-        self.input.begin_frame(dt)
-        self.clock.advance(dt)
-        self._process_systems()
-        self.input.end_frame()
+        self.session.update(dt, self.contain)
         self.refresh_stats(after_between)
         after_systems = time.perf_counter()
         if self._quit:
@@ -416,15 +442,19 @@ class App:
             return
         target = self._target(size)
         self.overlay.pixel_ratio = size[0] / max(1, handles.window.width)
-        assert handles.renderer is not None and handles.presenter is not None
-        handles.renderer.draw(self.world, target.framebuffer, target.size, self.clock.time)
+        assert handles.presenter is not None
+        self.session.draw(target.framebuffer, target.size)
         target.resolve()  # screen and screenshot both show the resolved picture
         if self._screenshot:
             self._screenshot = False
             # contained: a full disk or a read-only folder is a banner line, not the end
             self.contain("screenshot", functools.partial(self._save_screenshot, target))
+        for path in self._screenshot_paths:
+            self.contain(f"screenshot {path}", functools.partial(self._save_to, target, path))
+        self._screenshot_paths.clear()
         after_render = time.perf_counter()
-        handles.presenter.present(target.colour, self.ctx.screen, target.size)
+        if not self.options.headless:
+            handles.presenter.present(target.colour, self.ctx.screen, target.size)
         after_present = time.perf_counter()
         handles.window.flip()
         end = time.perf_counter()
@@ -450,23 +480,6 @@ class App:
         if self.options.max_frames is not None and self.frames >= self.options.max_frames:
             self.notify(f"drew {self.frames} frames; quitting")
             self.quit()
-
-    def _process_systems(self) -> None:
-        """esper's ``process``, each processor contained on its own.
-
-        esper runs its processors in one loop, so one that raises would stop the rest
-        for the frame; the same loop here, over esper's priority-sorted list, lets the
-        others (the camera, the water) run while a broken one shows on the banner.
-        """
-        self.world.activate()
-        processors = getattr(esper, "_processors", None)
-        if processors is None:  # an esper without the list: contain them as one
-            self.contain("systems", lambda: self.world.process(self.clock))
-            return
-        esper.clear_dead_entities()
-        for processor in list(processors):
-            label = f"system {type(processor).__name__}"
-            self.contain(label, functools.partial(processor.process, self.clock))
 
     def samples(self) -> int:
         """Samples a pixel the next frame gets (``--msaa``, the scene's, or the default)."""
@@ -514,10 +527,11 @@ class App:
         samples = self.samples()
         self.notify(f"anti-aliasing {samples}x MSAA" if samples > 1 else "anti-aliasing off")
 
+    def _save_to(self, target: SceneTarget, path: Path) -> None:
+        """A screenshot a game or a script asked for, to its own path."""
+        saved = save_image(target.read_image(), path)  # atomically: no cut-off PNG
+        self.notify(f"screenshot saved to {saved.resolve()}")
+
     def _save_screenshot(self, target: SceneTarget) -> None:
         path = save_screenshot(target.read_image(), self.options.screenshot_dir)
         self.notify(f"screenshot saved to {path.resolve()}")
-
-
-def _stats_text(stats: dict[str, dict[str, int]]) -> str:
-    return ", ".join(f"{kind} {v['count']} ({v['bytes']} B)" for kind, v in stats.items())

@@ -72,6 +72,10 @@ def _ones3() -> Any:
     return _vec3((1.0, 1.0, 1.0))
 
 
+def _behind() -> Any:  # a follow rig's eye: above and behind a target facing -Z
+    return _vec3((0.0, 4.0, 10.0))
+
+
 def _floats4(values: Any) -> tuple[float, float, float, float]:
     r, g, b, a = values
     return float(r), float(g), float(b), float(a)
@@ -248,6 +252,14 @@ class Camera:
     near: Annotated[float, Range(above=0.0)] = 1.0
     far: Annotated[float, Range(above=0.0), Doc("beyond near")] = 15000.0
     active: bool = True
+    controller: Annotated[
+        Literal["fly", "walk", "none"],
+        Doc("who moves it: the fly camera, walking on the ground, or only the game"),
+    ] = "fly"
+    mouse: Annotated[
+        Literal["look", "pointer"],
+        Doc("look captures the mouse for mouse-look; pointer leaves it free to click"),
+    ] = "look"
 
     def __setattr__(self, name: str, value: Any) -> None:
         if name == "position":  # (x, y, z) or a list: stored as the array the math reads
@@ -266,6 +278,31 @@ class Camera:
             matrix.flags.writeable = False
             cached = self.__dict__["_projection"] = (key, matrix)
         return cached[1]
+
+
+@dataclass
+class Follow:
+    """A camera rig that trails an entity: behind it, smoothed, never under the ground.
+
+    ``offset`` is where the eye sits from the target, in the target's own frame (its yaw
+    turns it) unless ``world_offset``; the eye looks at the target's origin raised by
+    ``look_height``. ``smoothing`` is the seconds the eye takes to close most (63%) of
+    the way (0: rigidly attached); the eye stays ``clearance`` above the terrain.
+    """
+
+    scene_requires: ClassVar[tuple[str, ...]] = ("camera",)
+    scene_shorthand: ClassVar[str] = "target"  # follow = "player"
+
+    target: Annotated[
+        str,
+        Text(pattern=re.compile(r".*\S", re.S), pattern_words="an entity's name"),
+        Doc("the entity to follow"),
+    ]
+    offset: Annotated[ArrayField, Vector(3)] = field(default_factory=_behind)
+    look_height: Annotated[float, Range(-1e6, 1e6)] = 1.5
+    smoothing: Annotated[float, Range(0.0, 60.0), Doc("seconds; 0 is rigid")] = 0.15
+    clearance: Annotated[float, Range(0.0, 1e6), Doc("above the ground")] = 1.0
+    world_offset: Annotated[bool, Doc("the offset ignores the target's turn")] = False
 
 
 @dataclass
@@ -486,6 +523,29 @@ class Sway:
     phase: Annotated[float, Range(-1e6, 1e6), Doc("seconds added to the scene time")] = 0.0
 
 
+@dataclass(eq=False)
+class Sound:
+    """A sound the entity makes, played by :class:`~engine.audio.SoundSystem`.
+
+    ``source`` is a .wav or .ogg file, relative to the asset roots. ``autoplay`` starts it
+    when the entity appears (otherwise a system starts it: ``SoundSystem.start``);
+    ``loop`` repeats it until the entity or the component goes. ``positional`` places it
+    at the entity's transform, heard from the active camera: full volume within
+    ``min_distance`` world units, fainter beyond. ``stream`` reads the file as it plays
+    (music) instead of decoding it whole (effects).
+    """
+
+    source: Annotated[str, Asset("sound"), Doc("a .wav or .ogg file")]
+    volume: Annotated[float, Range(0.0, 4.0), Doc("1 is the file's own loudness")] = 1.0
+    loop: Annotated[bool, Doc("repeat until the entity or component goes")] = False
+    positional: Annotated[bool, Doc("heard from the entity's transform")] = False
+    autoplay: Annotated[bool, Doc("start when the entity appears")] = True
+    stream: Annotated[bool, Doc("read as it plays (music), not decoded whole")] = False
+    min_distance: Annotated[
+        float, Range(above=0.0), Doc("positional: full volume within this distance")
+    ] = 1.0
+
+
 @dataclass(frozen=True)
 class ModelPart:
     """Marks an entity the model system made for a node or primitive of a model.
@@ -525,6 +585,89 @@ class Prefab:
     """The scene template an entity was made from; saving writes only what differs."""
 
     name: str
+
+
+# Where a HUD block sits on the screen, and how its lines line up inside it.
+Anchor: TypeAlias = Literal[
+    "top_left",
+    "top",
+    "top_right",
+    "left",
+    "centre",
+    "right",
+    "bottom_left",
+    "bottom",
+    "bottom_right",
+]
+Align: TypeAlias = Literal["left", "centre", "right"]
+Points = Annotated[float, Range(0.0, 100000.0)]
+Offset2 = Annotated[
+    tuple[float, float],
+    Range(-100000.0, 100000.0),
+    Doc("points from the anchor: +x right, +y down"),
+]
+
+
+_TEXT_TUPLES = ("offset", "colour")  # stored as tuples: the hud pass compares them
+
+
+@dataclass
+class ScreenText:
+    """A string drawn over the picture by the ``hud`` pass (a score, a timer, a prompt).
+
+    Sizes are in points (window points; the pass multiplies by the overlay's pixel
+    ratio), so text keeps its size on HiDPI screens; the block sits at ``anchor`` of the
+    screen, moved by ``offset``, and follows a resize. ``font`` None is a system sans
+    font found by fontconfig; otherwise a .ttf/.otf file under the asset roots. Set
+    ``value`` every frame if you like: glyphs are baked once per font and pixel size.
+    """
+
+    value: Annotated[str, Doc("the text; a newline starts a new line")] = ""
+    anchor: Annotated[Anchor, Doc("the screen point the block is placed against")] = "top_left"
+    offset: Offset2 = (0.0, 0.0)
+    size: Annotated[float, Range(1.0, 1000.0), Doc("line height of the font, in points")] = 16.0
+    colour: Colour4 = (1.0, 1.0, 1.0, 1.0)
+    font: Annotated[str | None, OptionalAsset("font"), Doc("a .ttf/.otf file; none: system")] = None
+    align: Annotated[Align, Doc("how lines of different widths line up in the block")] = "left"
+    wrap: Annotated[Points, Doc("wrap lines at this width in points; 0 = never")] = 0.0
+    visible: bool = True
+
+    def __post_init__(self) -> None:
+        self.colour = _floats4(self.colour)
+        self.offset = (float(self.offset[0]), float(self.offset[1]))
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name == "value" and value.__class__ is not str:
+            value = str(value)  # text.value = score shows the number, as print would
+        elif name in _TEXT_TUPLES and value.__class__ is not tuple:
+            value = tuple(float(v) for v in value)  # an array compares as one value
+        object.__setattr__(self, name, value)
+
+
+@dataclass
+class ScreenImage:
+    """An image (an icon, a crosshair) drawn over the picture by the ``hud`` pass.
+
+    ``texture`` goes through the resource manager like a material's; ``size`` is in
+    points, ``(0, 0)`` meaning the image's own size in pixels as points; ``tint``
+    multiplies its colours. Images are drawn under the HUD's text.
+    """
+
+    texture: Annotated[str, Asset("texture")]
+    anchor: Annotated[Anchor, Doc("the screen point the image is placed against")] = "top_left"
+    offset: Offset2 = (0.0, 0.0)
+    size: Annotated[
+        tuple[float, float],
+        Range(0.0, 100000.0),
+        Doc("width and height in points; 0, 0: the image's own size"),
+    ] = (0.0, 0.0)
+    tint: Colour4 = (1.0, 1.0, 1.0, 1.0)
+    visible: bool = True
+
+    def __post_init__(self) -> None:
+        self.tint = _floats4(self.tint)
+        self.offset = (float(self.offset[0]), float(self.offset[1]))
+        self.size = (float(self.size[0]), float(self.size[1]))
 
 
 @dataclass

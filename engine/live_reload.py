@@ -29,10 +29,11 @@ from engine.resources.hot_reload import PROGRAM, HotReloader
 from engine.resources.manager import ResourceManager
 from engine.resources.usage import ResourceKeys, keys_in_use
 from engine.resources.watcher import DEFAULT_DEBOUNCE
+from engine.scene.assets import load_named_assets, named_keys
 from engine.scene.document import Scene
 from engine.scene.loader import SceneLoader
 from engine.scene.reload import SceneReloader
-from engine.scene.runtime import pass_order, preload, require_camera, warn_undrawn
+from engine.scene.runtime import pass_order, require_camera, warn_undrawn
 from engine.world import World
 
 PROBE_SIZE = (64, 36)
@@ -150,6 +151,7 @@ class SceneReloadStep:
     Add it with ``app.add_between_frames(SceneReloadStep(scene, loader))`` after the app
     was made for ``scene``'s world. A new scene's resources are loaded and its pipeline
     built before anything changes, so a missing or broken asset keeps the old scene too.
+    Every asset the new scene names is loaded then, not only those under ``[resources]``.
     ``plugins`` gives the passes a new pass order may name (None: the app's). After a
     good reload, entities the new pass order leaves undrawn are warned about, once each.
     """
@@ -188,12 +190,21 @@ class SceneReloadStep:
                 app.replace_pipeline(pipeline, set_up=True)
             elif pipeline is not None:
                 pipeline.release()
+            set_scene = getattr(app, "set_scene", None)  # bindings, systems, fixed step
+            if set_scene is not None:
+                set_scene(self.reloader.scene)
             self._warn_undrawn(app)
         elif self._pipeline is not None:  # prepared for a scene that was then refused
             self._pipeline.release()
             self._pipeline = None
         self._release_unused(app)
         self._publish(app, error)
+
+    def follow(self, scene: Scene) -> None:
+        """Watch ``scene``'s file from now on (the game switched to it)."""
+        self.scene = scene
+        if self.reloader is not None:
+            self.reloader = SceneReloader(scene, self.loader, self.reloader.world, self.debounce)
 
     def _plugins(self, app: Host) -> Plugins | None:
         return self.plugins or getattr(app, "plugins", None)
@@ -206,8 +217,11 @@ class SceneReloadStep:
         # whichever of these the world no longer names is released.
         old = self.reloader.scene
         self._sweep_among = keys_in_use(app.world) | ResourceKeys.listed(old.resources)
-        self._sweep_among |= ResourceKeys.listed(new.resources)
-        preload(new, app.resources)
+        self._sweep_among |= named_keys(new)
+        # Every asset the new scene names, not only its [resources]: one that exists but
+        # does not load (over the decode budget, truncated, mismatched sky faces, a bad
+        # heightmap or model) refuses the save here, instead of failing inside a frame.
+        load_named_assets(new, app.resources)
         self._pipeline = None
         if new.passes != self.reloader.scene.passes:
             # The app's order: scene passes, then overlays.

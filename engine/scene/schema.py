@@ -25,6 +25,7 @@ import numpy as np
 from engine.components import (
     Antialiasing,
     Camera,
+    Follow,
     Light,
     Material,
     Mesh,
@@ -33,7 +34,10 @@ from engine.components import (
     PassSettings,
     ReflectionProbe,
     Reflective,
+    ScreenImage,
+    ScreenText,
     Skybox,
+    Sound,
     Sway,
     Terrain,
     Transform,
@@ -456,6 +460,11 @@ COMPONENT_SPECS: tuple[ComponentSpec, ...] = (
         check=_check_camera,
         doc="a perspective camera; the first active one draws the frame",
     ),
+    component_spec(
+        "follow",
+        Follow,
+        doc='a camera rig trailing an entity: follow = { target = "player" }',
+    ),
     component_spec("light", Light, doc="a point light"),
     component_spec("skybox", Skybox, doc="the background sky, a cube-map folder"),
     component_spec("terrain", Terrain, doc="drawn by the lit terrain pass"),
@@ -492,6 +501,21 @@ COMPONENT_SPECS: tuple[ComponentSpec, ...] = (
         "sway",
         Sway,
         doc="rock the entity's model (and its children) as on water, from scene time",
+    ),
+    component_spec(
+        "sound",
+        Sound,
+        doc="a sound the entity makes: an effect or music, positional or everywhere",
+    ),
+    component_spec(
+        "text",
+        ScreenText,
+        doc="a string over the picture (a score): anchored, sized in points, drawn by hud",
+    ),
+    component_spec(
+        "image",
+        ScreenImage,
+        doc="an image over the picture (an icon): anchored, sized in points, drawn by hud",
     ),
     component_spec(
         "pass_settings",
