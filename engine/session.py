@@ -260,7 +260,7 @@ class Session:
         """The scene now running (a reload's): its bindings, systems and fixed step."""
         self.scene = scene
         self.input.rebind(self._bindings())
-        self.runner.listed = set(scene.systems or ())
+        self.runner.reset(scene.systems or ())
         self.context.fixed_timestep = scene.fixed_timestep
 
     # ---- what the context's commands and clicks need -----------------------------------

@@ -18,11 +18,14 @@ from typing import Any
 
 import esper
 
+from engine.entries import entry_owner
 from engine.errors import TarnError
 from engine.gameplay.context import FrameContext
 from engine.gameplay.stages import STAGES, stage_of_priority
 from engine.scene.schema import Schema
 from engine.world import World
+
+SYSTEM_GROUP = "tarn.systems"  # engine.systems.SYSTEM_GROUP (that module imports this one)
 
 log = logging.getLogger(__name__)
 
@@ -71,16 +74,25 @@ class SystemRunner:
         self.engine_owned = set(engine_owned)
         self._accumulator = 0.0
         self._said: set[str] = set()
+        self.switched_off: set[type] = set()  # plugins' systems that raised, until reset
 
     def processors(self) -> list[esper.Processor]:
         """The world's processors, in running (priority) order."""
         return self.world.processors()
+
+    def reset(self, listed: Collection[str]) -> None:
+        """A new or reloaded scene: its list of systems, and every plugin system that was
+        switched off gets another try."""
+        self.listed = set(listed)
+        self.switched_off.clear()
 
     def runs(self, processor: esper.Processor) -> bool:
         """Whether this system runs in this scene now (see the module's rules)."""
         cls = type(processor)
         if cls in self.engine_owned:
             return True
+        if cls in self.switched_off:
+            return False
         name = self.names.get(cls, cls.__name__)
         if name in self.listed:
             return True
@@ -135,9 +147,33 @@ class SystemRunner:
 
     def _stage(self, ctx: FrameContext, systems: list[esper.Processor], contain: Contain) -> None:
         for processor in systems:
-            name = self.names.get(type(processor), type(processor).__name__)
+            cls = type(processor)
+            if cls in self.switched_off:
+                continue  # raised earlier in this frame's fixed steps
+            name = self.names.get(cls, cls.__name__)
             ctx.system = name
-            contain(f"system {type(processor).__name__}", _bound(processor, ctx))
+            if cls in self.names and cls not in self.engine_owned:
+                contain(self._plugin_label(cls, name), self._guarded(processor, ctx))
+            else:
+                contain(f"system {cls.__name__}", _bound(processor, ctx))
+
+    def _plugin_label(self, cls: type, name: str) -> str:
+        owner = entry_owner(SYSTEM_GROUP, name, cls)
+        return f"system {name!r} ({f'plugin {owner}' if owner else f'module {cls.__module__}'})"
+
+    def _guarded(self, processor: Any, ctx: FrameContext) -> Callable[[], None]:
+        """A plugin's system: one that raises is switched off (one log line and a banner
+        line naming it and its plugin) until the scene is loaded again."""
+
+        def run() -> None:
+            try:
+                processor.process(ctx)
+            except Exception:
+                self.switched_off.add(type(processor))
+                log.info("%s is switched off until the scene loads again", type(processor).__name__)
+                raise
+
+        return run
 
     def _fixed(self, ctx: FrameContext, systems: list[esper.Processor], contain: Contain) -> None:
         """Fixed steps owed by this frame's scene time (none while paused)."""

@@ -420,3 +420,28 @@ def test_a_plugin_system_with_bad_bindings_is_a_broken_plugin():
 
     with pytest.raises(PluginError, match="spacebar"):
         _system_class(SimpleNamespace(value="pkg:Bad"), Bad)  # type: ignore[arg-type]
+
+
+def test_a_plugin_system_that_raises_is_switched_off_named_until_the_scene_reloads(world, caplog):
+    calls: list[int] = []
+
+    class Flaky(esper.Processor):
+        requires = ()
+
+        def process(self, ctx):
+            calls.append(1)
+            raise ValueError("boom")
+
+    from engine.steps import Contained
+
+    install_systems(world, {"flaky": Flaky})
+    runner = SystemRunner(world, {Flaky: "flaky"})
+    contained = Contained()
+    for _ in range(3):
+        runner.run(context(world), contained.run)
+    assert len(calls) == 1  # switched off after the first failure
+    (message,) = contained.failed.values()
+    assert message.startswith("system 'flaky' (module ") and "ValueError: boom" in message
+    runner.reset(())
+    runner.run(context(world), contained.run)
+    assert len(calls) == 2  # a reloaded scene tries it again
