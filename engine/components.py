@@ -24,6 +24,7 @@ from engine.fields import (
     Params,
     Program,
     Range,
+    SamplerMap,
     Settings,
     Text,
     Uniforms,
@@ -219,7 +220,11 @@ class Material(Watched):
     multiplies the base colour (glTF's base-colour factor) and may differ between
     entities that are still drawn as one instanced batch; everything else is shared by a
     batch. ``double_sided`` False culls back faces; ``alpha_cutoff`` above 0 cuts out
-    what is more transparent (glTF's alpha mode "mask").
+    what is more transparent (glTF's alpha mode "mask"). ``mirrored`` says the mesh is
+    drawn under a mirroring transform (a negative scale in a model file): its triangles
+    wind the other way, so culling removes the other side (glTF: flip, keep culling).
+    ``samplers`` chooses wrap and filter modes per sampler uniform (a model file's
+    samplers), without changing the shared texture.
     """
 
     program: Annotated[str, Program()]
@@ -236,6 +241,12 @@ class Material(Watched):
     alpha_cutoff: Annotated[
         float, Range(0.0, 1.0), Doc("above 0, cut out what is more transparent than this")
     ] = 0.0
+    mirrored: Annotated[
+        bool, Doc("drawn under a mirroring transform: cull the other side's faces")
+    ] = False
+    samplers: Annotated[
+        dict[str, str], SamplerMap(), Doc("wrap and filter per sampler, e.g. 'clamp mirror'")
+    ] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.colour = _floats4(self.colour)

@@ -437,6 +437,38 @@ class Uniforms(FieldType):
 
 
 @dataclass(frozen=True)
+class SamplerMap(FieldType):
+    """Sampler uniform -> wrap and filter words (``u_diffuse = "clamp mirror"``)."""
+
+    expected = (
+        "a table of sampler (u_...) = 'wrap_s wrap_t min mag' (repeat, clamp or mirror; "
+        "nearest, linear or *_mipmap_*)"
+    )
+
+    def parse(self, value: Any) -> dict[str, str]:
+        from engine.errors import TarnError
+        from engine.render.samplers import parse_sampler
+
+        if not isinstance(value, dict):
+            raise Invalid(self.expected, value)
+        out: dict[str, str] = {}
+        for key, spec in value.items():
+            if not UNIFORM_NAME.match(key):
+                raise Invalid("a sampler name like u_diffuse", key, subpath=(key,))
+            if not isinstance(spec, str):
+                raise Invalid(self.expected, spec, subpath=(key,))
+            try:
+                parse_sampler(spec)
+            except TarnError as exc:
+                raise Invalid(str(exc), spec, subpath=(key,)) from None
+            out[key] = spec
+        return out
+
+    def dump(self, value: Any) -> dict[str, str]:
+        return {str(k): str(v) for k, v in value.items()}
+
+
+@dataclass(frozen=True)
 class Settings(FieldType):
     """Free settings for a pass: names to numbers, booleans, text or arrays of numbers."""
 

@@ -50,18 +50,23 @@ class _Spawned:
 def model_material(material: ModelMaterial, model: Model, mirrored: bool = False) -> Material:
     """The lit material for one of a file's materials, with the entity's overrides on top.
 
-    A part under a mirroring transform (a negative scale in the file) is drawn double
-    sided: its triangles wind the other way, and culling would remove its front.
+    A part under a mirroring transform (a negative scale in the file) keeps its culling
+    with the winding turned round (``mirrored``), as glTF asks: drawing it double-sided
+    would show the faces the file meant hidden.
     """
+    matrix = material.texture_matrix
     return Material(
         program=model.program or DEFAULT_PROGRAM,
+        texture_matrix=np.eye(4, dtype=np.float32) if matrix is None else matrix.copy(),
         textures={**material.textures, **model.textures},
         uniforms={**material.uniforms, **model.uniforms},
         blend=material.blend,
         depth_write=not material.blend,
         colour=material.colour,  # Material makes each a float
-        double_sided=material.double_sided or mirrored,
+        double_sided=material.double_sided,
         alpha_cutoff=material.alpha_cutoff,
+        mirrored=mirrored,
+        samplers=dict(material.samplers),
     )
 
 

@@ -4,6 +4,7 @@
 // the tutorial's falloff and Blinn-Phong specular. Alpha below u_alpha_cutoff is cut
 // out (glTF's "mask"); blending is the draw's render state, not the shader's business.
 #include "include/lighting.glsl"
+#include "include/model_material.glsl"
 
 uniform sampler2D u_diffuse;
 uniform sampler2D u_bump;
@@ -26,17 +27,18 @@ out vec4 f_colour;
 void main() {
     vec4 albedo = v_colour;
     if (u_use_diffuse) {
-        albedo *= texture(u_diffuse, v_texcoord);
+        albedo *= texture(u_diffuse, model_uv(u_diffuse_uv, v_texcoord));
     }
     if (albedo.a < u_alpha_cutoff) {
         discard;
     }
-    vec3 n = u_use_bump ? bumped_normal(u_bump, v_texcoord, v_normal, v_tangent, v_bitangent)
+    vec2 bump_uv = model_uv(u_bump_uv, v_texcoord);
+    vec3 n = u_use_bump ? bumped_normal(u_bump, bump_uv, v_normal, v_tangent, v_bitangent)
                         : normalize(v_normal);
     if (gl_FrontFacing != (v_handedness > 0.0)) {
         n = -n;  // a double-sided surface seen from behind is lit on that side
     }
     vec3 lit = albedo.rgb * u_ambient
              + point_lights(albedo.rgb, n, v_world_pos, max(u_shininess, 1.0), u_specular);
-    f_colour = vec4(lit, albedo.a);
+    f_colour = vec4(model_shade(albedo.rgb, lit, v_texcoord), albedo.a);
 }

@@ -13,7 +13,7 @@ from engine.components import Light, Material, Mesh, Transform
 from engine.errors import TarnError
 from engine.render.frame import Frame
 from engine.render.pass_base import Phase
-from engine.render.state import ALPHA_BLEND, OPAQUE, RenderState
+from engine.render.state import ALPHA_BLEND, OPAQUE, CullFace, RenderState
 
 log = logging.getLogger(__name__)
 
@@ -51,6 +51,7 @@ class DrawCall:
     vao: moderngl.VertexArray | None = None
     writes: list[tuple[str, Any, bytes]] = field(default_factory=list)  # name, member, bytes
     textures: list[tuple[Any, int]] = field(default_factory=list)
+    samplers: list[tuple[Any, int]] = field(default_factory=list)  # cleared after the draw
     state: RenderState = OPAQUE
     depth: float = 0.0
     instances: int | None = None
@@ -75,8 +76,11 @@ class DrawCall:
                     cache[name] = (None, data)
         for texture, unit in self.textures:
             texture.use(unit)
+        for sampler, unit in self.samplers:
+            sampler.use(unit)
         frame.apply_state(self.state)
         if self.vao is None:
+            self._clear_samplers()
             return
         counters = frame.counters
         counters.draw_calls += 1
@@ -88,6 +92,12 @@ class DrawCall:
                 self.instance_source.bind(self.vao, self.program, self.instance_base)
             self.vao.render(instances=self.instances)
             counters.instances_drawn += self.instances
+        self._clear_samplers()
+
+    def _clear_samplers(self) -> None:
+        # A sampler overrides its unit's texture for every later draw: unbind it now.
+        for sampler, unit in self.samplers:
+            sampler.clear(unit)
 
     def forget(self) -> None:
         """Never submitted. Its writes were never counted as made (the program's record of
@@ -96,9 +106,12 @@ class DrawCall:
 
 def material_state(material: Material, base: RenderState = OPAQUE) -> RenderState:
     """The render state a material asks for over ``base``: blending, depth writes, and
-    back faces culled unless it is double-sided."""
+    back faces culled unless it is double-sided (front faces, as GL sees them, for a
+    mirrored mesh: its outside winds clockwise)."""
     blend = ALPHA_BLEND if material.blend else None
-    cull = None if material.double_sided else "back"
+    cull: CullFace | None = None
+    if not material.double_sided:
+        cull = "front" if material.mirrored else "back"
     if (base.blend, base.depth_write, base.cull) == (blend, material.depth_write, cull):
         return base
     return base.but(blend=blend, depth_write=material.depth_write, cull=cull)
@@ -279,7 +292,11 @@ def apply_material(
     first_unit: int = 0,
     into: DrawCall | None = None,
 ) -> int:
-    """Bind the material's textures and set its uniforms; return the next free unit."""
+    """Bind the material's textures and set its uniforms; return the next free unit.
+
+    A material's ``samplers`` are bound only into a prepared draw, which clears them
+    after it: bound now, they would stay on their units for whatever draws next.
+    """
     unit = first_unit
     bound = [
         (sampler, frame.resources.texture(name)) for sampler, name in material.textures.items()
@@ -290,6 +307,9 @@ def apply_material(
                 texture.use(unit)
             else:
                 into.textures.append((texture, unit))
+                spec = material.samplers.get(sampler)
+                if spec:
+                    into.samplers.append((frame.resources.texture_sampler(spec), unit))
             set_uniform(program, sampler, unit, into)
             unit += 1
     for name, value in material.uniforms.items():

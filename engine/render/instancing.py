@@ -179,6 +179,8 @@ def material_signature(material: Material) -> tuple[Any, ...]:
             np.asarray(material.texture_matrix, dtype=np.float32).tobytes(),
             material.double_sided,
             float(material.alpha_cutoff),
+            material.mirrored,
+            tuple(sorted(material.samplers.items())),
         )
         material.__dict__["_key"] = cached
     return cached
@@ -203,6 +205,8 @@ def copy_material(material: Material) -> Material:
         colour=material.colour,
         double_sided=material.double_sided,
         alpha_cutoff=material.alpha_cutoff,
+        mirrored=material.mirrored,
+        samplers=dict(material.samplers),
     )
 
 

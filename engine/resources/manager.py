@@ -19,6 +19,7 @@ import numpy as np
 
 from engine.components import Mesh
 from engine.errors import ResourceError, ShaderError
+from engine.render.samplers import make_sampler
 from engine.render.target import OffscreenTarget
 from engine.resources import glsl, images, meshes
 from engine.resources.cube_faces import CubeFaces, find_cube_faces
@@ -38,6 +39,9 @@ PRIMITIVE_MODES = {
     "triangles": moderngl.TRIANGLES,
     "triangle_strip": moderngl.TRIANGLE_STRIP,
     "lines": moderngl.LINES,
+    "points": moderngl.POINTS,
+    "line_strip": moderngl.LINE_STRIP,
+    "line_loop": moderngl.LINE_LOOP,
 }
 CHUNKS_PREFIX = "chunks|"  # the cache key of a terrain's chunked mesh: prefix + Mesh.key()
 SHADER_STAGES: tuple[tuple[str, str], ...] = (
@@ -71,6 +75,8 @@ class GpuMesh:
     radius: float = 0.0
     low: tuple[float, float, float] = (0.0, 0.0, 0.0)
     high: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    # A second UV set (a model's TEXCOORD_1), its own buffer: most meshes have none.
+    uv1: moderngl.Buffer | None = None
 
 
 @dataclass
@@ -392,6 +398,19 @@ class ResourceManager:
             self._samplers[key] = sampler
         return sampler
 
+    def texture_sampler(self, spec: str) -> moderngl.Sampler:
+        """A shared sampler object for a wrap and filter spec (:mod:`engine.render.samplers`).
+
+        A model file's samplers are per use of a texture, so they are bound beside the
+        shared texture for a draw, never written into it.
+        """
+        key = ("spec", spec)
+        sampler = self._samplers.get(key)
+        if sampler is None:
+            self._check_open()
+            sampler = self._samplers[key] = make_sampler(self.ctx, spec, self.anisotropy)
+        return sampler
+
     def texture_keys(self) -> list[tuple[str, bool]]:
         """The ``(name, repeat)`` keys of every cached 2D texture."""
         return list(self._textures)
@@ -597,7 +616,10 @@ class ResourceManager:
         mode = PRIMITIVE_MODES[data.primitive]
         count = int(data.indices.size) if data.indices is not None else data.vertex_count
         centre, radius, low, high = data.bounds()
-        return GpuMesh(vbo, ibo, data.vertex_count, count, mode, {}, centre, radius, low, high)
+        gpu = GpuMesh(vbo, ibo, data.vertex_count, count, mode, {}, centre, radius, low, high)
+        if data.texcoords1 is not None:
+            gpu.uv1 = self.ctx.buffer(np.ascontiguousarray(data.texcoords1, np.float32).tobytes())
+        return gpu
 
     def vertex_array(self, mesh: Mesh, program_name: str) -> moderngl.VertexArray:
         """The vertex array binding ``mesh`` to the current program called ``program_name``.
@@ -620,7 +642,9 @@ class ResourceManager:
             del gpu.vertex_arrays[program_name]
         self._clear_gl_errors()
         # Its mode is the mesh's own primitive, so vao.render() needs no argument.
-        content = [(gpu.vbo, *_vertex_format(program))]
+        content: list[tuple[Any, ...]] = [(gpu.vbo, *_vertex_format(program))]
+        if gpu.uv1 is not None and "in_texcoord1" in program:
+            content.append((gpu.uv1, "2f", "in_texcoord1"))
         vao = make_vertex_array(self.ctx, program, content, gpu.ibo, gpu.mode)
         self._check_gl(
             lambda: f"{self._gpu_name(gpu)}: vertex array for program {program_name!r}", vao
@@ -882,7 +906,10 @@ class ResourceManager:
         textures = list(self._textures.values())
         cubes = list(self._cubemaps.values())
         vaos = sum(len(g.vertex_arrays) for g in self._meshes.values())
-        mesh_bytes = sum(g.vbo.size + (g.ibo.size if g.ibo else 0) for g in self._meshes.values())
+        mesh_bytes = sum(
+            g.vbo.size + (g.ibo.size if g.ibo else 0) + (g.uv1.size if g.uv1 else 0)
+            for g in self._meshes.values()
+        )
         return {
             "textures": {"count": len(textures), "bytes": sum(t.nbytes for t in textures)},
             "cubemaps": {"count": len(cubes), "bytes": sum(t.nbytes for t in cubes)},
@@ -996,6 +1023,8 @@ def _release_mesh(gpu: GpuMesh) -> None:
         vao.release()
     gpu.vertex_arrays.clear()
     gpu.vbo.release()
+    if gpu.uv1 is not None:
+        gpu.uv1.release()
     if gpu.ibo is not None:
         gpu.ibo.release()
 

@@ -32,7 +32,8 @@ class MeshData:
     texcoords: np.ndarray  # (n, 2)
     colours: np.ndarray  # (n, 4)
     indices: np.ndarray | None  # (m,) uint32, or None for a plain vertex list
-    primitive: str = "triangles"  # "triangles", "triangle_strip" or "lines"
+    primitive: str = "triangles"  # "triangles", "triangle_strip", "lines" or "points"
+    texcoords1: np.ndarray | None = None  # (n, 2): a second UV set, for model files
     # The interleaved block the attributes view, for a mesh built in_block.
     _block: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
 

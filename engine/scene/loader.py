@@ -773,15 +773,24 @@ class _Load:
             self._asset_cache[key] = self._asset_problem(kind, path)
         problem = self._asset_cache[key]
         if problem is not None:
+            expected = "an existing " + ASSET_WORDS[kind].removeprefix("a ").removeprefix("an ")
+            if kind == "model" and self._is_file(path):
+                expected = "a model file Tarn can read"  # it exists: the reason is inside
             self.add(
                 where,
                 field,
-                "an existing " + ASSET_WORDS[kind].removeprefix("a ").removeprefix("an "),
+                expected,
                 repr(path),
                 partial(self._near_asset, path),
                 line=line,
                 detail=problem,
             )
+
+    def _is_file(self, path: str) -> bool:
+        try:
+            return self.finder is not None and self.finder.find(path).is_file()
+        except (ResourceError, OSError, ValueError):
+            return False
 
     def _asset_problem(self, kind: str, path: str) -> str | None:
         if self.finder is None:

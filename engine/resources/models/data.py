@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from engine.resources.meshes import MeshData
 
 # A texture key naming an image embedded in a model file: "models/boat.glb#image/0". A real
@@ -44,6 +46,10 @@ class ModelMaterial:
     blend: bool = False
     alpha_cutoff: float = 0.0
     double_sided: bool = False
+    # Per sampler uniform: wrap and filter (engine.render.samplers specs), from the file.
+    samplers: dict[str, str] = field(default_factory=dict)
+    # 4x4 transforms of UV sets 0 and 1 (KHR_texture_transform); None: identity.
+    texture_matrix: np.ndarray | None = None
 
 
 @dataclass
@@ -69,6 +75,8 @@ class ModelNode:
     scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
     primitives: list[int] = field(default_factory=list)
     children: list[int] = field(default_factory=list)
+    # EXT_mesh_gpu_instancing: a local 4x4 matrix per instance of the node's mesh.
+    instances: list[np.ndarray] = field(default_factory=list)
 
 
 @dataclass
@@ -106,6 +114,7 @@ class ModelData:
             mesh = primitive.mesh
             for array in (mesh.positions, mesh.normals, mesh.tangents, mesh.texcoords):
                 total += array.nbytes
+            total += 0 if mesh.texcoords1 is None else mesh.texcoords1.nbytes
             total += mesh.colours.nbytes + (0 if mesh.indices is None else mesh.indices.nbytes)
         return total + sum(len(i.data or b"") for i in self.images)
 

@@ -31,7 +31,6 @@ from engine.resources.models import geometry
 from engine.resources.models.data import (
     ModelData,
     ModelImage,
-    ModelMaterial,
     ModelNode,
     ModelPrimitive,
     embedded_image_key,
@@ -43,6 +42,14 @@ from engine.resources.models.files import (
     read_model_file,
     resolve_relative,
 )
+from engine.resources.models.gltf_compression import (
+    DRACO,
+    MESHOPT,
+    draco_primitive,
+    meshopt_view,
+    missing,
+)
+from engine.resources.models.gltf_materials import MATERIAL_EXTENSIONS, read_material
 
 GLB_MAGIC = b"glTF"
 CHUNK_JSON = 0x4E4F534A
@@ -60,7 +67,10 @@ WIDTHS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "M
 MODES = {4: "triangles", 5: "triangle_strip", 6: "triangle_fan"}
 MODE_NAMES = {0: "points", 1: "lines", 2: "line loops", 3: "line strips"}
 # Extensions whose content is read (quantised attributes are plain normalised accessors).
-SUPPORTED = frozenset({"KHR_mesh_quantization", "KHR_materials_emissive_strength"})
+SUPPORTED = frozenset(
+    {"KHR_mesh_quantization", "KHR_texture_transform", "EXT_mesh_gpu_instancing"}
+    | MATERIAL_EXTENSIONS
+)
 COMPRESSION = {
     "KHR_draco_mesh_compression": "Draco-compressed meshes",
     "EXT_meshopt_compression": "meshopt-compressed buffers",
@@ -84,6 +94,7 @@ class _Reader:
         self.binary: bytes | None = None
         self.doc: dict[str, Any] = {}
         self._buffers: dict[int, bytes] = {}
+        self._decoded_views: dict[int, bytes] = {}  # meshopt-compressed views, decoded
         self._accessors: dict[tuple[int, bool], np.ndarray] = {}
         self._decoded = 0
         self._notes: dict[str, None] = {}
@@ -198,11 +209,9 @@ class _Reader:
             if not isinstance(name, str) or name in SUPPORTED:
                 continue
             if name in COMPRESSION:
-                self.note(COMPRESSION[name])
+                continue  # decoded where a view or primitive uses it, or a named error
             elif name == "KHR_texture_basisu":
-                self.note("KTX2 (Basis Universal) images")
-            elif name == "KHR_texture_transform":
-                self.note("texture transforms (KHR_texture_transform)")
+                self.note("KTX2 (Basis Universal) images (KHR_texture_basisu: not decoded)")
             else:
                 self.note(f"extension {name}")
 
@@ -217,6 +226,8 @@ class _Reader:
         length = _count(item.get("byteLength"), f"buffer {index}'s byteLength", self.fail, 1)
         uri = item.get("uri")
         what = f"buffer {index}"
+        if uri is None and (item.get("extensions") or {}).get(MESHOPT, {}).get("fallback"):
+            raise missing(MESHOPT, self.path)  # only compressed views name its bytes
         if uri is None:
             if self.binary is None:
                 raise self.fail(f"{what} has no uri and the file has no binary chunk")
@@ -249,6 +260,13 @@ class _Reader:
         """``(buffer, start, length, stride)`` of a buffer view, bounds checked."""
         view = self._item("bufferViews", index, where)
         what = f"bufferView {index}"
+        compressed = (view.get("extensions") or {}).get(MESHOPT)
+        if compressed is not None:
+            decoded = self._decoded_views.get(index)
+            if decoded is None:
+                decoded = meshopt_view(self, compressed, what, self.path)
+                self._decoded_views[index] = decoded
+            return decoded, 0, len(decoded), view.get("byteStride")
         data = self.buffer(view.get("buffer"), what)
         start = _count(view.get("byteOffset", 0), f"{what}'s byteOffset", self.fail, 0)
         length = _count(view.get("byteLength"), f"{what}'s byteLength", self.fail, 1)
@@ -417,74 +435,13 @@ class _Reader:
             else:
                 raise self.fail(f"image {index} has neither a uri nor a bufferView")
 
-    def _texture(self, info: Any, where: str) -> str | None:
-        """The texture key a textureInfo names, or None (KTX2 without a fallback)."""
-        if not isinstance(info, dict):
-            raise self.fail(f"{where} is not an object")
-        texture = self._item("textures", info.get("index"), where)
-        source = texture.get("source")
-        if source is None:
-            basisu = (texture.get("extensions") or {}).get("KHR_texture_basisu")
-            if isinstance(basisu, dict):
-                self.note("KTX2 (Basis Universal) images")
-                return None
-            raise self.fail(f"{where}: texture {info.get('index')} has no source image")
-        images = self.model.images
-        if not isinstance(source, int) or isinstance(source, bool) or not 0 <= source < len(images):
-            raise self.fail(f"{where} names image {source!r}, but the file has {len(images)}")
-        if info.get("texCoord", 0) != 0:
-            self.note("textures on a second texture coordinate set")
-        extensions = info.get("extensions")
-        if isinstance(extensions, dict) and "KHR_texture_transform" in extensions:
-            self.note("texture transforms (KHR_texture_transform)")
-        image = images[source]
-        if not image.key:
-            self.note("KTX2 (Basis Universal) images")
-            return None
-        return image.key
+    @property
+    def images(self) -> list[ModelImage]:
+        return self.model.images
 
     def _materials(self) -> None:
         for index, item in enumerate(self._list("materials")):
-            where = f"material {index}"
-            if not isinstance(item, dict):
-                raise self.fail(f"{where} is not an object")
-            material = ModelMaterial(name=str(item.get("name", "")))
-            pbr = item.get("pbrMetallicRoughness", {})
-            if not isinstance(pbr, dict):
-                raise self.fail(f"{where}'s pbrMetallicRoughness is not an object")
-            factor = _numbers(pbr.get("baseColorFactor", [1, 1, 1, 1]), 4, where, self.fail)
-            rgb = geometry.linear_to_srgb(np.array(factor[:3]))
-            red, green, blue = (float(c) for c in rgb)
-            material.colour = (red, green, blue, float(np.clip(factor[3], 0.0, 1.0)))
-            if "baseColorTexture" in pbr:
-                key = self._texture(pbr["baseColorTexture"], f"{where}'s baseColorTexture")
-                if key:
-                    material.textures["u_diffuse"] = key
-            if "normalTexture" in item:
-                key = self._texture(item["normalTexture"], f"{where}'s normalTexture")
-                if key:
-                    material.textures["u_bump"] = key
-            for unused in ("occlusionTexture", "emissiveTexture"):
-                if unused in item:
-                    self.note(f"{unused}s")
-            if "metallicRoughnessTexture" in pbr:
-                self.note("metallicRoughnessTextures")
-            metallic = _number(pbr.get("metallicFactor", 1.0), where, self.fail)
-            rough = _number(pbr.get("roughnessFactor", 1.0), where, self.fail)
-            material.uniforms = blinn_phong(metallic, rough)
-            mode = item.get("alphaMode", "OPAQUE")
-            if mode == "MASK":
-                cutoff = _number(item.get("alphaCutoff", 0.5), where, self.fail)
-                material.alpha_cutoff = float(np.clip(cutoff, 0.0, 1.0))
-            elif mode == "BLEND":
-                material.blend = True
-            elif mode != "OPAQUE":
-                raise self.fail(f"{where}'s alphaMode {mode!r} is not OPAQUE, MASK or BLEND")
-            material.double_sided = bool(item.get("doubleSided", False))
-            for name in item.get("extensions") or {}:
-                if name not in SUPPORTED:
-                    self.note(f"extension {name}")
-            self.model.materials.append(material)
+            self.model.materials.append(read_material(self, item, index))
 
     # ---- meshes ----------------------------------------------------------------------
 
@@ -515,11 +472,10 @@ class _Reader:
         if mode not in MODES:
             raise self.fail(f"{where} has mode {mode!r}, not one glTF defines")
         extensions = primitive.get("extensions") or {}
-        for name in extensions:
-            if name in COMPRESSION:
-                self.note(COMPRESSION[name])
-                self._skipped.append(COMPRESSION[name].split(" ")[0])
-                return None
+        decoded: dict[str, np.ndarray] = {}
+        draco_indices = None
+        if DRACO in extensions:
+            decoded, draco_indices = draco_primitive(self, extensions[DRACO], where, self.path)
         if primitive.get("targets"):
             self.note("morph targets (drawn in their base shape)")
         attributes = primitive.get("attributes")
@@ -527,13 +483,13 @@ class _Reader:
             self.note("primitives without positions")
             self._skipped.append("without positions")
             return None
-        positions = self.attribute(attributes, "POSITION", (3,), where)
+        positions = self.attribute(attributes, "POSITION", (3,), where, decoded)
         count = positions.shape[0]
 
         def optional(name: str, widths: tuple[int, ...]) -> np.ndarray | None:
             if name not in attributes:
                 return None
-            values = self.attribute(attributes, name, widths, where)
+            values = self.attribute(attributes, name, widths, where, decoded)
             if values.shape[0] != count:
                 raise self.fail(
                     f"{where}: {name} has {values.shape[0]} elements but POSITION has {count}"
@@ -542,10 +498,14 @@ class _Reader:
 
         normals = optional("NORMAL", (3,))
         texcoords = optional("TEXCOORD_0", (2,))
+        texcoords1 = optional("TEXCOORD_1", (2,))
         colours = optional("COLOR_0", (3, 4))
         given_tangents = optional("TANGENT", (4,))
-        indices = None
-        if "indices" in primitive:
+        indices = draco_indices
+        if indices is not None:
+            if indices.size and int(indices.max()) >= count:
+                raise self.fail(f"{where}: a Draco index is past its {count} vertices")
+        elif "indices" in primitive:
             raw = self.accessor(primitive["indices"], where, normalise=False)
             if raw.shape[1] != 1 or raw.dtype.kind != "u":
                 raise self.fail(f"{where}'s indices are not unsigned integer scalars")
@@ -560,13 +520,24 @@ class _Reader:
                     f"{where} names material {material!r}, but the file has "
                     f"{len(self.model.materials)}"
                 )
-        mesh = build_mesh(positions, normals, texcoords, colours, given_tangents, triangles)
+        mesh = build_mesh(
+            positions, normals, texcoords, colours, given_tangents, triangles, uv1=texcoords1
+        )
         return ModelPrimitive(mesh, material)
 
     def attribute(
-        self, attributes: dict[str, Any], name: str, widths: tuple[int, ...], where: str
+        self,
+        attributes: dict[str, Any],
+        name: str,
+        widths: tuple[int, ...],
+        where: str,
+        decoded: dict[str, np.ndarray] | None = None,
     ) -> np.ndarray:
-        values = self.accessor(attributes[name], f"{where}'s {name}")
+        """A vertex attribute from its accessor, or from ``decoded`` (a Draco primitive)."""
+        if decoded and name in decoded:
+            values = decoded[name]
+        else:
+            values = self.accessor(attributes[name], f"{where}'s {name}")
         if values.shape[1] not in widths:
             expected = " or ".join(f"VEC{w}" for w in widths)
             raise self.fail(f"{where}: {name} is {values.shape[1]} wide, expected {expected}")
@@ -664,6 +635,7 @@ def build_mesh(
     *,
     flip_v: bool = True,
     linear_colours: bool = True,
+    uv1: np.ndarray | None = None,
 ) -> MeshData:
     """A MeshData in the engine's conventions from a primitive's (checked) arrays.
 
@@ -678,6 +650,7 @@ def build_mesh(
         positions = positions[corners]
         texcoords = None if texcoords is None else texcoords[corners]
         colours = None if colours is None else colours[corners]
+        uv1 = None if uv1 is None else uv1[corners]
         given_tangents = None
         per_face = geometry.normalised(geometry.face_normals(positions, np.arange(corners.size)))
         normals = np.repeat(per_face, 3, axis=0).astype(np.float32)
@@ -691,6 +664,10 @@ def build_mesh(
         uv = np.array(texcoords, dtype=np.float32)
         if flip_v:
             uv[:, 1] = 1.0 - uv[:, 1]
+    if uv1 is not None:
+        uv1 = np.array(uv1, dtype=np.float32)
+        if flip_v:
+            uv1[:, 1] = 1.0 - uv1[:, 1]
     if colours is None:
         rgba = np.ones((count, 4), dtype=np.float32)
     else:
@@ -714,21 +691,8 @@ def build_mesh(
         np.ascontiguousarray(uv, dtype=np.float32),
         np.ascontiguousarray(rgba, dtype=np.float32),
         np.ascontiguousarray(triangles, dtype=np.uint32),
+        texcoords1=uv1,
     )
-
-
-def blinn_phong(metallic: float, roughness: float) -> dict[str, float]:
-    """The lit shader's shininess and specular strength for a metallic-roughness surface.
-
-    Blinn-Phong's exponent for a microfacet roughness r is about 2 / r^4 - 2 (Walter et al.
-    2007); smooth metals reflect most, rough dielectrics almost nothing.
-    """
-    metallic = min(max(metallic, 0.0), 1.0)
-    roughness = min(max(roughness, 0.0), 1.0)
-    r = max(roughness, 0.05)
-    shininess = float(np.clip(2.0 / r**4 - 2.0, 1.0, 256.0))
-    specular = float((1.0 - roughness) ** 2 * (0.04 + 0.96 * metallic) + 0.04)
-    return {"u_shininess": shininess, "u_specular": min(specular, 1.0)}
 
 
 def _count(value: Any, what: str, fail: Callable[[str], ResourceError], minimum: int) -> int:
