@@ -53,7 +53,11 @@ def node_bounds(data: ModelData) -> tuple[np.ndarray, np.ndarray]:
 
 
 class CorpusStage:
-    """One model of the corpus in a fresh world, lit from the camera's side."""
+    """One model of the corpus in a fresh world, lit from the camera's side (or unlit).
+
+    The camera looks at the model's centre from ``yaw`` and ``pitch`` (degrees), far
+    enough back to see all of it; ``overrides`` go to the Model component.
+    """
 
     def __init__(
         self,
@@ -62,6 +66,8 @@ class CorpusStage:
         size: tuple[int, int] = (256, 256),
         yaw: float = 0.0,
         pitch: float = 0.0,
+        light: bool = True,
+        **overrides: object,
     ) -> None:
         self.size = size
         self.world = World()
@@ -70,7 +76,7 @@ class CorpusStage:
         self.target = OffscreenTarget(ctx, size)
         for processor, priority in scene_systems(self.world, lambda: self.resources):
             self.world.add_processor(processor, priority)
-        self.model = self.world.create_entity(Transform(), Model(model))
+        self.model = self.world.create_entity(Transform(), Model(model, **overrides))  # type: ignore[arg-type]
         data = self.resources.model(model)
         low, high = node_bounds(data)
         centre = (low + high) / 2.0
@@ -82,7 +88,8 @@ class CorpusStage:
             position=eye, yaw=yaw, pitch=pitch, near=radius * 0.05, far=radius * 20.0, fov=45.0
         )
         self.world.create_entity(self.camera)
-        self.world.create_entity(Light(position=tuple(eye + radius), radius=radius * 40.0))
+        if light:
+            self.world.create_entity(Light(position=tuple(eye + radius), radius=radius * 40.0))
 
     def draw(self, t: float = 0.0) -> np.ndarray:
         self.world.process(SceneClock(time=t))

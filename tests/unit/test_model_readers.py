@@ -7,6 +7,7 @@ import base64
 import copy
 import json
 import os
+import sys
 import tracemalloc
 from pathlib import Path
 
@@ -205,12 +206,18 @@ def test_an_unknown_extension_loads_the_rest_and_is_named_once(root: Path):
     ]
 
 
-def test_a_draco_only_file_cannot_load_at_all(root: Path):
+def test_a_draco_file_without_its_decoder_is_one_error_naming_extension_and_package(
+    root: Path, monkeypatch: pytest.MonkeyPatch
+):
     doc = box_builder().embedded()
     doc["extensionsRequired"] = ["KHR_draco_mesh_compression"]
-    doc["meshes"][0]["primitives"][0]["extensions"] = {"KHR_draco_mesh_compression": {}}
-    with pytest.raises(ResourceError, match="nothing Tarn can draw: its primitives are 1 Draco"):
+    extension = {"bufferView": 0, "attributes": {"POSITION": 0}}
+    doc["meshes"][0]["primitives"][0]["extensions"] = {"KHR_draco_mesh_compression": extension}
+    monkeypatch.setitem(sys.modules, "DracoPy", None)  # import fails as if not installed
+    with pytest.raises(ResourceError) as caught:
         load(root, write_doc(root, "d.gltf", doc))
+    message = str(caught.value)
+    assert "KHR_draco_mesh_compression" in message and "pip install DracoPy" in message
 
 
 # ---- broken files ---------------------------------------------------------------------

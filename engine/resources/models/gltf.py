@@ -169,6 +169,10 @@ class _Reader:
     def read(self) -> ModelData:
         doc = self.doc
         self._extensions()
+        cameras = doc.get("cameras")
+        if isinstance(cameras, list) and cameras:
+            count = len(cameras)
+            self.note(f"{count} camera{'s' * (count > 1)} (the scene's camera draws; not used)")
         for key, words in (("animations", "animations"), ("skins", "skins (drawn unposed)")):
             items = doc.get(key)
             if isinstance(items, list) and items:

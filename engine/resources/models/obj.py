@@ -127,8 +127,7 @@ class _Reader:
             stripped = line.strip()
             if not stripped or stripped[0] == "#":
                 continue
-            word, _, rest = stripped.partition(" ")
-            rest = rest.strip()
+            word, rest = keyword(stripped)
             dirty = True
             if word == "v":  # a tab after v
                 v.append(rest)
@@ -442,9 +441,8 @@ class _Reader:
             stripped = raw.strip()
             if not stripped or stripped.startswith("#"):
                 continue
-            word, _, rest = stripped.partition(" ")
+            word, rest = keyword(stripped)
             word = word.lower()
-            rest = rest.strip()
             if word == "newmtl":
                 current = ModelMaterial(name=rest, double_sided=True)
                 current.uniforms = {"u_shininess": 32.0, "u_specular": 0.25}
@@ -460,6 +458,10 @@ class _Reader:
             elif word in ("d", "tr"):
                 value = _three(rest, where, count=1)[0]
                 alpha = value if word == "d" else 1.0 - value
+                if word == "tr" and alpha <= 0.0:
+                    # "Tr 1" from MeshLab and others means opaque (they write opacity):
+                    # read as transparency it would hide the whole material.
+                    alpha = value
                 alpha = float(np.clip(alpha, 0.0, 1.0))
                 current.colour = (*current.colour[:3], alpha)
                 current.blend = alpha < 1.0
@@ -550,3 +552,13 @@ def _three(rest: str, where: str, count: int = 3) -> tuple[float, ...]:
     while len(values) < count:  # "Kd 0.5" means grey
         values.append(values[-1])
     return tuple(values)
+
+
+def keyword(statement: str) -> tuple[str, str]:
+    """``(keyword, the rest)`` of a stripped line: any run of spaces or tabs separates them.
+
+    MeshLab writes ``newmtl<TAB>name<TAB><TAB>``; the rest keeps its inner spaces, so a
+    name with spaces in it stays whole.
+    """
+    parts = statement.split(None, 1)
+    return parts[0], parts[1].strip() if len(parts) > 1 else ""

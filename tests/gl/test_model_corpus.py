@@ -1,0 +1,85 @@
+"""The Khronos sample models drawn as their screenshots show, a test per feature each
+tests: no red marks where the model shows them for a wrong result, emissive parts bright,
+the quantized and compressed Ducks the same as the plain one."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import moderngl
+import numpy as np
+import pytest
+
+from tests.gl.corpus import CorpusStage
+
+DARK = {"uniforms": {"u_ambient": [0.0, 0.0, 0.0]}}
+
+
+@pytest.fixture
+def draw(ctx: moderngl.Context) -> Iterator:
+    stages: list[CorpusStage] = []
+
+    def render(model: str, t: float = 0.0, **options) -> np.ndarray:
+        stage = CorpusStage(ctx, f"khronos/{model}", **options)
+        stages.append(stage)
+        return stage.draw(t).astype(int)
+
+    yield render
+    for stage in stages:
+        stage.close()
+
+
+def red(pixels: np.ndarray) -> np.ndarray:
+    r, g, b = pixels[..., 0], pixels[..., 1], pixels[..., 2]
+    return (r > 150) & (g < 90) & (b < 90)
+
+
+def test_a_negative_scale_flips_the_winding_and_keeps_culling(draw):
+    pixels = draw("NegativeScaleTest/glTF-Binary/NegativeScaleTest.glb")
+    assert (pixels.sum(axis=2) > 0).mean() > 0.3
+    assert red(pixels).sum() == 0, "a red X: a back face drawn"
+
+
+def test_samplers_clamp_and_mirror_as_the_file_says(draw):
+    pixels = draw("TextureSettingsTest/glTF-Binary/TextureSettingsTest.glb")
+    assert (pixels.sum(axis=2) > 0).mean() > 0.3
+    assert red(pixels).sum() == 0, "a red X: a wrap mode not applied"
+
+
+def test_emissive_parts_glow_blue_to_white_in_the_dark(draw):
+    pixels = draw("EmissiveStrengthTest/glTF-Binary/EmissiveStrengthTest.glb", light=False, **DARK)
+    glowing = (pixels[..., 2] > 200) & (pixels[..., 0] > 60)
+    assert glowing.sum() > 300
+    white = (pixels > 230).all(axis=2)
+    assert white.sum() > 50, "strength 16 should clip to white"
+
+
+def test_the_emissive_texture_reads_the_second_uv_set(draw):
+    pixels = draw("MultiUVTest/glTF-Binary/MultiUVTest.glb", light=False, **DARK)
+    r, g, b = pixels[..., 0], pixels[..., 1], pixels[..., 2]
+    green = (g > 100) & (g > r + 40) & (g > b + 40)
+    assert green.sum() > 200, "the glTF logo is on TEXCOORD_1"
+    white_text = (pixels > 200).all(axis=2)
+    assert white_text.sum() < 20, "'Multiple UVs not supported' is what TEXCOORD_0 shows"
+
+
+def test_texture_transforms_offset_the_top_row(draw):
+    pixels = draw("TextureTransformTest/glTF/TextureTransformTest.gltf")
+    top = pixels[: pixels.shape[0] // 2]
+    r, g, b = top[..., 0], top[..., 1], top[..., 2]
+    yellow = (r > 150) & (g > 150) & (b < 80)
+    assert yellow.sum() < 100, "yellow: the offset was not applied"
+
+
+@pytest.mark.parametrize(
+    "variant", ["glTF-Quantized/Duck.gltf", "glTF-Meshopt/Duck.glb", "glTF-Draco/Duck.gltf"]
+)
+def test_quantized_and_compressed_ducks_look_like_the_plain_one(draw, variant: str):
+    plain = draw("Duck/glTF-Binary/Duck.glb", yaw=-40.0, pitch=-10.0)
+    other = draw(f"Duck/{variant}", yaw=-40.0, pitch=-10.0)
+    shown = (plain.sum(axis=2) > 0) | (other.sum(axis=2) > 0)
+    assert shown.mean() > 0.2
+    differ = np.abs(plain - other).max(axis=2) > 40
+    assert differ.sum() < 0.01 * shown.sum(), f"{differ.sum()} pixels differ"
+    dark = (plain.sum(axis=2) < 120) & shown
+    assert dark.sum() > 10, "the duck's eyes"
