@@ -21,6 +21,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 from typing import TYPE_CHECKING, Any
 
 import esper
@@ -45,6 +46,7 @@ class _Spawned:
     key: tuple[Any, ...]
     generation: int
     parts: list[int] = field(default_factory=list)
+    nodes: dict[int, int] = field(default_factory=dict)  # node index -> its entity
 
 
 def model_material(material: ModelMaterial, model: Model, mirrored: bool = False) -> Material:
@@ -148,46 +150,53 @@ class ModelSystem(esper.Processor):
         world = self.world
         root = world.create_entity(Transform(), ModelRoot(owner))
         parts = [root]
-        materials: dict[tuple[int | None, bool], Material] = {}
+        materials: dict[tuple[int | None, bool, bool], Material] = {}
 
-        def material_for(index: int | None, mirrored: bool) -> Material:
-            made = materials.get((index, mirrored))
+        def material_for(primitive: int, mirrored: bool) -> Material:
+            part = data.primitives[primitive]
+            key = (part.material, mirrored, part.unlit)
+            made = materials.get(key)
             if made is None:
+                index = part.material
                 source = data.materials[index] if index is not None else ModelMaterial()
-                made = materials[(index, mirrored)] = model_material(source, model, mirrored)
+                made = materials[key] = model_material(source, model, mirrored)
+                if part.unlit:
+                    made.uniforms.setdefault("u_unlit", 1)
             return made
 
+        nodes: dict[int, int] = {}
         stack = [(index, root, False) for index in reversed(data.roots)]
         while stack:
             index, parent, mirrored = stack.pop()
             node = data.nodes[index]
-            flips = sum(1 for s in node.scale if s < 0) % 2 == 1
-            mirrored = mirrored != flips
+            mirrored = mirrored != _flips(node.scale)
             components: list[Any] = [
                 Transform(np.array(node.position), np.array(node.rotation), np.array(node.scale)),
                 ModelPart(owner, parent, index),
             ]
             primitives = node.primitives
-            if len(primitives) == 1:
-                primitive = data.primitives[primitives[0]]
+            alone = len(primitives) == 1 and node.instances is None
+            if alone:
                 components += [
                     model_mesh(model.source, primitives[0]),
-                    material_for(primitive.material, mirrored),
+                    material_for(primitives[0], mirrored),
                 ]
-            entity = world.create_entity(*components)
+            entity = nodes[index] = world.create_entity(*components)
             parts.append(entity)
-            if len(primitives) > 1:
-                for p in primitives:
-                    parts.append(
-                        world.create_entity(
-                            Transform(),
-                            ModelPart(owner, entity, index),
-                            model_mesh(model.source, p),
-                            material_for(data.primitives[p].material, mirrored),
+            if not alone:
+                # Several primitives, or instances: an entity each, hanging from the node.
+                for place, flipped in _placements(node.instances, mirrored):
+                    for p in primitives:
+                        parts.append(
+                            world.create_entity(
+                                place(),
+                                ModelPart(owner, entity, index),
+                                model_mesh(model.source, p),
+                                material_for(p, flipped),
+                            )
                         )
-                    )
             stack.extend((child, entity, mirrored) for child in reversed(node.children))
-        self._spawned[owner] = _Spawned(model, key, generation, parts)
+        self._spawned[owner] = _Spawned(model, key, generation, parts, nodes)
         watchers = model.__dict__.setdefault("_watchers", [])
         if self._changes not in watchers:
             watchers.append(self._changes)
@@ -202,6 +211,27 @@ class ModelSystem(esper.Processor):
             s.model is spawned.model for s in self._spawned.values()
         ):
             watchers.remove(self._changes)
+
+
+def _flips(scale: Any) -> bool:
+    """Whether a scale mirrors (an odd number of negative factors)."""
+    return sum(1 for s in scale if s < 0) % 2 == 1
+
+
+def _placements(
+    instances: np.ndarray | None, mirrored: bool
+) -> list[tuple[Callable[[], Transform], bool]]:
+    """Where a node's primitives go: at the node, or at each of its instances.
+
+    Each is a Transform factory (a new Transform per entity) and whether it mirrors.
+    """
+    if instances is None:
+        return [(Transform, mirrored)]
+    return [(partial(_instance_transform, row), mirrored != _flips(row[6:])) for row in instances]
+
+
+def _instance_transform(row: np.ndarray) -> Transform:
+    return Transform(row[:3].copy(), row[3:6].copy(), row[6:].copy())
 
 
 def _signature(model: Model) -> tuple[Any, ...]:

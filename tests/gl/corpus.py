@@ -41,7 +41,8 @@ def node_bounds(data: ModelData) -> tuple[np.ndarray, np.ndarray]:
             if points.size:
                 world = points @ matrix[:3, :3].T + matrix[:3, 3]
                 low, high = np.minimum(low, world.min(0)), np.maximum(high, world.max(0))
-        for extra in node.instances:
+        for row in [] if node.instances is None else node.instances:
+            extra = Transform(row[:3], row[3:6], row[6:]).matrix()
             for p in node.primitives:
                 points = data.primitives[p].mesh.positions
                 if points.size:

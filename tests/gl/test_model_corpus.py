@@ -4,13 +4,18 @@ the quantized and compressed Ducks the same as the plain one."""
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterator
 
 import moderngl
 import numpy as np
 import pytest
 
+from engine.components import Model, Transform
+from engine.resources.models.geometry import linear_to_srgb
 from tests.gl.corpus import CorpusStage
+from tests.gl.test_models_render import Stage
+from tools.model_files import GltfBuilder, box
 
 DARK = {"uniforms": {"u_ambient": [0.0, 0.0, 0.0]}}
 
@@ -83,3 +88,55 @@ def test_quantized_and_compressed_ducks_look_like_the_plain_one(draw, variant: s
     assert differ.sum() < 0.01 * shown.sum(), f"{differ.sum()} pixels differ"
     dark = (plain.sum(axis=2) < 120) & shown
     assert dark.sum() > 10, "the duck's eyes"
+
+
+def test_points_and_lines_are_drawn_not_dropped(ctx):
+    stage = CorpusStage(ctx, "khronos/MeshPrimitiveModes/glTF/MeshPrimitiveModes.gltf")
+    try:
+        pixels = stage.draw().astype(int)
+        model = stage.resources.model(stage.world.component(stage.model, Model).source)
+    finally:
+        stage.close()
+    kinds = sorted({p.mesh.primitive for p in model.primitives})
+    assert kinds == ["line_loop", "line_strip", "lines", "points", "triangles"]
+    lit = pixels.sum(axis=2) > 150
+    rows = np.array_split(lit, 3, axis=0)  # points on top, lines in the middle, fills below
+    assert 4 <= rows[0].sum() < 200, "six points of a pixel or so"
+    assert rows[1].sum() > 150, "the line shapes"
+    assert rows[2].sum() > 5 * rows[1].sum(), "filled hexagons"
+
+
+def test_gpu_instancing_draws_the_whole_grid_as_one_batch(ctx):
+    stage = CorpusStage(ctx, "khronos/SimpleInstancing/glTF-Binary/SimpleInstancing.glb")
+    try:
+        pixels = stage.draw().astype(int)
+        counters = stage.renderer.pipeline.counters
+        assert counters.batches == 1
+        assert counters.instances_drawn + counters.instances_culled == 125
+    finally:
+        stage.close()
+    assert (pixels.sum(axis=2) > 0).mean() > 0.2
+
+
+def test_an_unlit_material_shows_its_base_colour_exactly(ctx, tmp_path):
+    from engine.components import Light
+
+    g = GltfBuilder()
+    primitive = box()
+    primitive.material = g.material(colour=(0.2, 0.6, 1.0, 1.0))
+    g.scene([g.node("box", g.mesh([primitive]))])
+    doc = g.embedded()
+    doc["materials"][0]["extensions"] = {"KHR_materials_unlit": {}}
+    doc["extensionsUsed"] = ["KHR_materials_unlit"]
+    (tmp_path / "models").mkdir()
+    (tmp_path / "models" / "u.gltf").write_text(json.dumps(doc))
+    stage = Stage(ctx, tmp_path)
+    try:
+        stage.world.create_entity(Transform(rotation=(20, 30, 0)), Model("models/u.gltf"))
+        stage.world.create_entity(Light(position=(0.0, 3.0, 3.0), radius=30.0))
+        pixels = stage.draw()
+    finally:
+        stage.close()
+    shown = pixels[(pixels != 0).any(axis=2)]
+    expected = np.round(255 * linear_to_srgb(np.array([0.2, 0.6, 1.0])))
+    assert shown.size and np.abs(shown - expected).max() <= 1  # no light, no shading

@@ -8,6 +8,7 @@ node tree into entities. Nothing here touches GL or the world.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -42,7 +43,7 @@ class ModelMaterial:
     name: str = ""
     colour: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
     textures: dict[str, str] = field(default_factory=dict)
-    uniforms: dict[str, float] = field(default_factory=dict)
+    uniforms: dict[str, Any] = field(default_factory=dict)  # numbers, tuples, 4x4 arrays
     blend: bool = False
     alpha_cutoff: float = 0.0
     double_sided: bool = False
@@ -54,11 +55,12 @@ class ModelMaterial:
 
 @dataclass
 class ModelPrimitive:
-    """One drawable piece: triangles with one material (an index into the materials)."""
+    """One drawable piece: triangles, lines or points with one material (an index)."""
 
     mesh: MeshData
     material: int | None = None
     name: str = ""
+    unlit: bool = False  # points or lines without normals: nothing to light them by
 
 
 @dataclass
@@ -75,8 +77,9 @@ class ModelNode:
     scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
     primitives: list[int] = field(default_factory=list)
     children: list[int] = field(default_factory=list)
-    # EXT_mesh_gpu_instancing: a local 4x4 matrix per instance of the node's mesh.
-    instances: list[np.ndarray] = field(default_factory=list)
+    # EXT_mesh_gpu_instancing: (n, 9) position, Euler degrees and scale of each instance
+    # of the node's mesh, relative to the node; None: the mesh is drawn once, at the node.
+    instances: np.ndarray | None = None
 
 
 @dataclass
@@ -122,5 +125,7 @@ class ModelData:
         count = 0
         for primitive in self.primitives:
             mesh = primitive.mesh
+            if mesh.primitive != "triangles":
+                continue
             count += (mesh.vertex_count if mesh.indices is None else mesh.indices.size) // 3
         return count

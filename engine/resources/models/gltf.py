@@ -49,7 +49,10 @@ from engine.resources.models.gltf_compression import (
     meshopt_view,
     missing,
 )
+from engine.resources.models.gltf_instancing import node_instances
 from engine.resources.models.gltf_materials import MATERIAL_EXTENSIONS, read_material
+from engine.resources.models.gltf_points import MODES as POINT_MODES
+from engine.resources.models.gltf_points import point_line_mesh
 
 GLB_MAGIC = b"glTF"
 CHUNK_JSON = 0x4E4F534A
@@ -65,7 +68,6 @@ COMPONENTS = {  # componentType -> numpy type
 NORMALISED = {np.int8: 127.0, np.uint8: 255.0, np.int16: 32767.0, np.uint16: 65535.0}
 WIDTHS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
 MODES = {4: "triangles", 5: "triangle_strip", 6: "triangle_fan"}
-MODE_NAMES = {0: "points", 1: "lines", 2: "line loops", 3: "line strips"}
 # Extensions whose content is read (quantised attributes are plain normalised accessors).
 SUPPORTED = frozenset(
     {"KHR_mesh_quantization", "KHR_texture_transform", "EXT_mesh_gpu_instancing"}
@@ -469,11 +471,7 @@ class _Reader:
         if not isinstance(primitive, dict):
             raise self.fail(f"{where} is not an object")
         mode = primitive.get("mode", 4)
-        if mode in MODE_NAMES:
-            self.note(f"{MODE_NAMES[mode]} (only triangles are drawn)")
-            self._skipped.append(MODE_NAMES[mode])
-            return None
-        if mode not in MODES:
+        if mode not in MODES and mode not in POINT_MODES:
             raise self.fail(f"{where} has mode {mode!r}, not one glTF defines")
         extensions = primitive.get("extensions") or {}
         decoded: dict[str, np.ndarray] = {}
@@ -516,7 +514,17 @@ class _Reader:
             indices = raw.reshape(-1)
             if indices.size and int(indices.max()) >= count:
                 raise self.fail(f"{where}: index {int(indices.max())} is past its {count} vertices")
+        material = self._material_index(primitive, where)
+        if mode in POINT_MODES:
+            mesh = point_line_mesh(mode, positions, normals, texcoords, colours, indices)
+            return ModelPrimitive(mesh, material, unlit=normals is None)
         triangles = geometry.triangle_list(indices, count, MODES[mode])
+        mesh = build_mesh(
+            positions, normals, texcoords, colours, given_tangents, triangles, uv1=texcoords1
+        )
+        return ModelPrimitive(mesh, material)
+
+    def _material_index(self, primitive: dict[str, Any], where: str) -> int | None:
         material = primitive.get("material")
         if material is not None:
             if not isinstance(material, int) or not 0 <= material < len(self.model.materials):
@@ -524,10 +532,7 @@ class _Reader:
                     f"{where} names material {material!r}, but the file has "
                     f"{len(self.model.materials)}"
                 )
-        mesh = build_mesh(
-            positions, normals, texcoords, colours, given_tangents, triangles, uv1=texcoords1
-        )
-        return ModelPrimitive(mesh, material)
+        return material
 
     def attribute(
         self,
@@ -576,6 +581,7 @@ class _Reader:
                     raise self.fail(f"node {child} has two parents (or is its own): not a tree")
                 parent[child] = index
             node.children = list(children)
+            node.instances = node_instances(self, item, f"node {index}")
             if "weights" in item:
                 self.note("morph targets (drawn in their base shape)")
             self.model.nodes.append(node)
