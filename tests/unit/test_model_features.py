@@ -198,3 +198,29 @@ def test_tabs_between_mtl_keywords_and_values_and_names_with_spaces(root: Path):
     assert material.colour[:3] == (0.5, 0.25, 0.125)
     assert material.textures["u_diffuse"] == "models/wood grain.png"
     assert model.primitives[0].material == 0
+
+
+@pytest.mark.parametrize("weight", [0.0, 0.5, 1.0, 0.25])
+def test_morph_weights_move_vertices_that_fraction_of_the_way(root: Path, weight: float):
+    rng = np.random.default_rng(int(weight * 100))
+    g = GltfBuilder()
+    primitive = box()
+    g.scene([g.node("box", g.mesh([primitive]))])
+    delta = rng.uniform(-1, 1, (24, 3))
+    target = g.accessor(delta)
+    doc = g.embedded()
+    doc["meshes"][0]["primitives"][0]["targets"] = [{"POSITION": target}]
+    doc["meshes"][0]["weights"] = [weight]
+    (root / "models" / "m.gltf").write_text(json.dumps(doc))
+    model = load_model(AssetFinder([root]), "models/m.gltf")
+    moved = model.primitives[0].mesh.positions
+    assert np.allclose(moved, primitive.positions + weight * delta, atol=1e-5)
+    assert not [w for w in model.warnings if "morph" in w]
+
+
+def test_the_corpus_morphs_show_their_default_weights():
+    simple = corpus(f"{KHRONOS}/SimpleMorph/glTF/SimpleMorph.gltf")
+    top = simple.primitives[0].mesh.positions[2]
+    assert np.allclose(top, [0.5, 1.5, 0.0])  # base (0.5, 0.5) + 0.5 (-1, 1) + 0.5 (1, 1)
+    both = corpus(f"{KHRONOS}/MorphPrimitivesTest/glTF-Binary/MorphPrimitivesTest.glb")
+    assert all(p.mesh.positions[:, 1].max() > 0.05 for p in both.primitives)  # raised

@@ -51,6 +51,7 @@ from engine.resources.models.gltf_compression import (
 )
 from engine.resources.models.gltf_instancing import node_instances
 from engine.resources.models.gltf_materials import MATERIAL_EXTENSIONS, read_material
+from engine.resources.models.gltf_morph import default_weights, morphed
 from engine.resources.models.gltf_points import MODES as POINT_MODES
 from engine.resources.models.gltf_points import point_line_mesh
 
@@ -457,9 +458,10 @@ class _Reader:
             if not isinstance(mesh, dict) or not isinstance(mesh.get("primitives"), list):
                 raise self.fail(f"mesh {index} has no primitives array")
             flat: list[int] = []
+            weights = default_weights(self, mesh, f"mesh {index}")
             for p, primitive in enumerate(mesh["primitives"]):
                 where = f"mesh {index} primitive {p}"
-                built = self._primitive(primitive, where)
+                built = self._primitive(primitive, where, weights)
                 if built is not None:
                     built.name = str(mesh.get("name", "")) or f"mesh{index}"
                     flat.append(len(self.model.primitives))
@@ -467,7 +469,7 @@ class _Reader:
             out.append(flat)
         return out
 
-    def _primitive(self, primitive: Any, where: str) -> ModelPrimitive | None:
+    def _primitive(self, primitive: Any, where: str, weights: list[float]) -> ModelPrimitive | None:
         if not isinstance(primitive, dict):
             raise self.fail(f"{where} is not an object")
         mode = primitive.get("mode", 4)
@@ -478,8 +480,6 @@ class _Reader:
         draco_indices = None
         if DRACO in extensions:
             decoded, draco_indices = draco_primitive(self, extensions[DRACO], where, self.path)
-        if primitive.get("targets"):
-            self.note("morph targets (drawn in their base shape)")
         attributes = primitive.get("attributes")
         if not isinstance(attributes, dict) or "POSITION" not in attributes:
             self.note("primitives without positions")
@@ -503,6 +503,10 @@ class _Reader:
         texcoords1 = optional("TEXCOORD_1", (2,))
         colours = optional("COLOR_0", (3, 4))
         given_tangents = optional("TANGENT", (4,))
+        if primitive.get("targets"):
+            base = {"POSITION": positions, "NORMAL": normals, "TANGENT": given_tangents}
+            shaped = morphed(self, primitive["targets"], weights, base, count, where)
+            positions, normals, given_tangents = (shaped[k] for k in base)  # type: ignore[assignment]
         indices = draco_indices
         if indices is not None:
             if indices.size and int(indices.max()) >= count:
@@ -582,8 +586,11 @@ class _Reader:
                 parent[child] = index
             node.children = list(children)
             node.instances = node_instances(self, item, f"node {index}")
-            if "weights" in item:
-                self.note("morph targets (drawn in their base shape)")
+            if "weights" in item and "mesh" in item:
+                own = default_weights(self, item, f"node {index}")
+                mesh_item = self._item("meshes", item["mesh"], f"node {index}")
+                if own != default_weights(self, mesh_item, f"mesh {item['mesh']}"):
+                    self.note("node morph weights other than the mesh's (the mesh's are drawn)")
             self.model.nodes.append(node)
         self.model.roots = self._roots(items, parent)
         self._check_tree()
