@@ -534,6 +534,23 @@ class Sway:
     phase: Annotated[float, Range(-1e6, 1e6), Doc("seconds added to the scene time")] = 0.0
 
 
+@dataclass
+class Animation:
+    """Play one of the entity's model's animation clips, as a pure function of scene time.
+
+    ``clip`` names it (by name, or by number as text; empty: the file's first); the clip
+    is at ``time + speed * scene time``, wrapped when ``loop``, else held at its ends. The
+    model's node entities are posed; the entity's own transform is never changed.
+    """
+
+    scene_requires: ClassVar[tuple[str, ...]] = ("transform", "model")
+
+    clip: Annotated[str, Doc("the clip's name or number; empty plays the first")] = ""
+    speed: Annotated[float, Range(-1e3, 1e3), Doc("clip seconds per scene second")] = 1.0
+    loop: Annotated[bool, Doc("wrap at the end; false holds the last pose")] = True
+    time: Annotated[float, Range(-1e6, 1e6), Doc("clip seconds at scene time 0")] = 0.0
+
+
 @dataclass(eq=False)
 class Sound:
     """A sound the entity makes, played by :class:`~engine.audio.SoundSystem`.

@@ -94,6 +94,11 @@ class ModelSystem(esper.Processor):
         spawned = self._spawned.get(owner)
         return list(spawned.parts) if spawned is not None else []
 
+    def node_entities(self, owner: int) -> dict[int, int]:
+        """Node index -> the entity made for it, for ``owner``'s model (empty if none)."""
+        spawned = self._spawned.get(owner)
+        return spawned.nodes if spawned is not None else {}
+
     def process(self, *args: Any) -> None:
         world = self.world
         models = world.component_list(Model)

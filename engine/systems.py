@@ -178,18 +178,21 @@ def engine_systems(
 ) -> list[tuple[esper.Processor, int]]:
     """The engine's systems that need the world or its resources, with esper priorities.
 
-    Models are turned into parts first (input stage), then things move (sway first in
-    the update), the follow camera trails what moved (late update), and the hierarchy is
-    resolved last, after anything any system spawned, moved or deleted. (Entry-point
-    systems are built with no arguments; these are not.)
+    Models are turned into parts first (input stage), then things move (sway and model
+    animation in the update), the follow camera trails what moved (late update), and the
+    hierarchy is resolved last, after anything any system spawned, moved or deleted.
+    (Entry-point systems are built with no arguments; these are not.)
     """
+    from engine.animation import AnimationSystem
     from engine.follow_camera import FollowCameraSystem
     from engine.hierarchy import HierarchySystem
     from engine.model_system import ModelSystem, SwaySystem
 
+    models = ModelSystem(world, resources)
     return [
-        (ModelSystem(world, resources), band_priority("input", 1)),
+        (models, band_priority("input", 1)),
         (SwaySystem(world), band_priority("update", 0)),
+        (AnimationSystem(world, resources, models), band_priority("update", 0)),
         (FollowCameraSystem(world, resources), band_priority("late_update", LAST)),
         (HierarchySystem(world), band_priority("before_render", LAST)),
     ]
@@ -197,12 +200,20 @@ def engine_systems(
 
 def engine_system_classes() -> tuple[type, ...]:
     """The classes of :func:`engine_systems` and the camera controller: always run."""
+    from engine.animation import AnimationSystem
     from engine.camera_controller import FlyCameraController
     from engine.follow_camera import FollowCameraSystem
     from engine.hierarchy import HierarchySystem
     from engine.model_system import ModelSystem, SwaySystem
 
-    return (FlyCameraController, ModelSystem, SwaySystem, FollowCameraSystem, HierarchySystem)
+    return (
+        FlyCameraController,
+        ModelSystem,
+        SwaySystem,
+        AnimationSystem,
+        FollowCameraSystem,
+        HierarchySystem,
+    )
 
 
 def scene_systems(

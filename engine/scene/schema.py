@@ -23,6 +23,7 @@ from typing import Annotated, Any, Literal, Union, get_args, get_origin
 import numpy as np
 
 from engine.components import (
+    Animation,
     Antialiasing,
     Camera,
     Follow,
@@ -501,6 +502,11 @@ COMPONENT_SPECS: tuple[ComponentSpec, ...] = (
         "sway",
         Sway,
         doc="rock the entity's model (and its children) as on water, from scene time",
+    ),
+    component_spec(
+        "animation",
+        Animation,
+        doc="play one of the model's animation clips, from scene time",
     ),
     component_spec(
         "sound",

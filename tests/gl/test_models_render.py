@@ -159,7 +159,7 @@ def test_an_unsupported_extension_is_one_warning_and_the_rest_draws(stage, root,
     warnings = [r for r in caplog.records if r.levelno == logging.WARNING]
     assert len(warnings) == 1
     assert "KHR_materials_sheen" in warnings[0].getMessage()
-    assert "1 animations" in warnings[0].getMessage()
+    assert "animations" not in warnings[0].getMessage()  # read and playable now
     assert (pixels != 0).any()
 
 

@@ -199,8 +199,7 @@ def test_an_unknown_extension_loads_the_rest_and_is_named_once(root: Path):
     doc["animations"] = [{"channels": [], "samplers": []}]
     model = load(root, write_doc(root, "x.gltf", doc))
     assert model.triangle_count() == 12
-    assert sorted(model.warnings) == [
-        "1 animations",
+    assert sorted(model.warnings) == [  # the animation is read (and played), not warned of
         "extension EXT_future_thing",
         "extension KHR_materials_clearcoat",
     ]

@@ -83,6 +83,34 @@ class ModelNode:
 
 
 @dataclass
+class AnimationChannel:
+    """One animated property of one node: key times and the values at them.
+
+    ``path`` is ``translation``, ``rotation`` (quaternions x, y, z, w) or ``scale``;
+    ``values`` is (keys, width), or (keys, 3, width) for ``CUBICSPLINE`` (in-tangent,
+    value, out-tangent); ``interpolation`` is ``STEP``, ``LINEAR`` or ``CUBICSPLINE``.
+    """
+
+    node: int
+    path: str
+    times: np.ndarray  # (keys,) seconds, non-decreasing
+    values: np.ndarray
+    interpolation: str = "LINEAR"
+
+
+@dataclass
+class ModelAnimation:
+    """A clip: channels played together; it lasts until its last key."""
+
+    name: str
+    channels: list[AnimationChannel] = field(default_factory=list)
+
+    @property
+    def duration(self) -> float:
+        return max((float(c.times[-1]) for c in self.channels if c.times.size), default=0.0)
+
+
+@dataclass
 class ModelImage:
     """An image the materials use: a file in the asset roots, or bytes inside the model."""
 
@@ -108,6 +136,20 @@ class ModelData:
     images: list[ModelImage] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
     files: list = field(default_factory=list)  # list[Path]
+    animations: list[ModelAnimation] = field(default_factory=list)
+
+    def animation(self, clip: str) -> ModelAnimation | None:
+        """The clip named ``clip`` (or numbered, as text); the first when ``clip`` is empty."""
+        if not self.animations:
+            return None
+        if not clip:
+            return self.animations[0]
+        for animation in self.animations:
+            if animation.name == clip:
+                return animation
+        if clip.isdigit() and int(clip) < len(self.animations):
+            return self.animations[int(clip)]
+        return None
 
     @property
     def nbytes(self) -> int:

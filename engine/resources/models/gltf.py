@@ -42,6 +42,7 @@ from engine.resources.models.files import (
     read_model_file,
     resolve_relative,
 )
+from engine.resources.models.gltf_animation import read_animations
 from engine.resources.models.gltf_compression import (
     DRACO,
     MESHOPT,
@@ -176,14 +177,16 @@ class _Reader:
         if isinstance(cameras, list) and cameras:
             count = len(cameras)
             self.note(f"{count} camera{'s' * (count > 1)} (the scene's camera draws; not used)")
-        for key, words in (("animations", "animations"), ("skins", "skins (drawn unposed)")):
-            items = doc.get(key)
-            if isinstance(items, list) and items:
-                self.note(f"{len(items)} {words}" if key == "animations" else words)
+        skins = doc.get("skins")
+        if isinstance(skins, list) and skins:
+            self.note("skins (drawn in their bind pose)")
         self._images()
         self._materials()
         mesh_primitives = self._meshes()
         self._nodes(mesh_primitives)
+        self.model.animations = read_animations(
+            self, self._list("animations"), len(self.model.nodes)
+        )
         if not self.model.primitives and self._skipped:
             reasons = ", ".join(f"{n} {why}" for why, n in Counter(self._skipped).items())
             raise self.fail(f"nothing Tarn can draw: its primitives are {reasons}")
