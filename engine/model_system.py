@@ -31,6 +31,7 @@ from engine.clock import SceneClock
 from engine.components import Material, Mesh, Model, ModelPart, ModelRoot, Sway, Transform
 from engine.errors import TarnError
 from engine.resources.models import ModelData, ModelMaterial
+from engine.skinning import SKIN_PROGRAM, palette_key
 from engine.world import World
 
 if TYPE_CHECKING:
@@ -155,11 +156,12 @@ class ModelSystem(esper.Processor):
         world = self.world
         root = world.create_entity(Transform(), ModelRoot(owner))
         parts = [root]
-        materials: dict[tuple[int | None, bool, bool], Material] = {}
+        materials: dict[tuple[int | None, bool, bool, str], Material] = {}
 
-        def material_for(primitive: int, mirrored: bool) -> Material:
+        def material_for(primitive: int, mirrored: bool, palette: str = "") -> Material:
             part = data.primitives[primitive]
-            key = (part.material, mirrored, part.unlit)
+            palette = palette if part.mesh.joints is not None else ""
+            key = (part.material, mirrored, part.unlit, palette)
             made = materials.get(key)
             if made is None:
                 index = part.material
@@ -167,6 +169,10 @@ class ModelSystem(esper.Processor):
                 made = materials[key] = model_material(source, model, mirrored)
                 if part.unlit:
                     made.uniforms.setdefault("u_unlit", 1)
+                if palette:  # deformed by its joints (engine.skinning)
+                    made.textures["u_joints"] = palette
+                    if not model.program:
+                        made.program = SKIN_PROGRAM
             return made
 
         nodes: dict[int, int] = {}
@@ -180,11 +186,12 @@ class ModelSystem(esper.Processor):
                 ModelPart(owner, parent, index),
             ]
             primitives = node.primitives
+            palette = palette_key(owner, index) if node.skin is not None else ""
             alone = len(primitives) == 1 and node.instances is None
             if alone:
                 components += [
                     model_mesh(model.source, primitives[0]),
-                    material_for(primitives[0], mirrored),
+                    material_for(primitives[0], mirrored, palette),
                 ]
             entity = nodes[index] = world.create_entity(*components)
             parts.append(entity)
@@ -197,7 +204,7 @@ class ModelSystem(esper.Processor):
                                 place(),
                                 ModelPart(owner, entity, index),
                                 model_mesh(model.source, p),
-                                material_for(p, flipped),
+                                material_for(p, flipped, palette),
                             )
                         )
             stack.extend((child, entity, mirrored) for child in reversed(node.children))

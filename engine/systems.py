@@ -187,12 +187,14 @@ def engine_systems(
     from engine.follow_camera import FollowCameraSystem
     from engine.hierarchy import HierarchySystem
     from engine.model_system import ModelSystem, SwaySystem
+    from engine.skinning import SkinSystem
 
     models = ModelSystem(world, resources)
     return [
         (models, band_priority("input", 1)),
         (SwaySystem(world), band_priority("update", 0)),
         (AnimationSystem(world, resources, models), band_priority("update", 0)),
+        (SkinSystem(world, resources, models), band_priority("late_update", 0)),
         (FollowCameraSystem(world, resources), band_priority("late_update", LAST)),
         (HierarchySystem(world), band_priority("before_render", LAST)),
     ]
@@ -205,12 +207,14 @@ def engine_system_classes() -> tuple[type, ...]:
     from engine.follow_camera import FollowCameraSystem
     from engine.hierarchy import HierarchySystem
     from engine.model_system import ModelSystem, SwaySystem
+    from engine.skinning import SkinSystem
 
     return (
         FlyCameraController,
         ModelSystem,
         SwaySystem,
         AnimationSystem,
+        SkinSystem,
         FollowCameraSystem,
         HierarchySystem,
     )

@@ -82,7 +82,8 @@ class Frame:
         """
         fragment = DEBUG_FRAGMENTS.get(self.debug_view)
         if fragment is not None:
-            return f"{material_program}@{fragment}"
+            vertex = material_program.split("@", 1)[0]  # skinned@lit: keep skinned.vert
+            return f"{vertex}@{fragment}"
         return chosen or material_program
 
     def child(

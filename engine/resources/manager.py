@@ -55,6 +55,8 @@ _STAGE_HEADER = re.compile(r"^(vertex_shader|geometry_shader|fragment_shader)\s*
 # a view's opaque depth). A material names a probe's cube map like a file's: the manager
 # hands out whatever the probe pass last drew into it.
 DYNAMIC_PREFIXES = ("probe:", "reflection:", "depth:")
+PALETTE_PREFIX = "skin:"  # a skinned part's joint palette, written by engine.skinning
+MAX_PALETTE = 256  # joints a palette holds before its first write (engine.resources.models)
 
 
 @dataclass
@@ -77,6 +79,8 @@ class GpuMesh:
     high: tuple[float, float, float] = (0.0, 0.0, 0.0)
     # A second UV set (a model's TEXCOORD_1), its own buffer: most meshes have none.
     uv1: moderngl.Buffer | None = None
+    # A skinned mesh's joint numbers and weights (8 floats a vertex), its own buffer too.
+    skin: moderngl.Buffer | None = None
 
 
 @dataclass
@@ -173,6 +177,7 @@ class ResourceManager:
         self._terrains: dict[str, TerrainMesh] = {}
         self._samplers: dict[tuple[Any, ...], moderngl.Sampler] = {}
         self._dynamic: dict[str, DynamicEntry] = {}
+        self._palettes: dict[str, moderngl.Texture] = {}  # skin:<key> -> joint matrices
         self._placeholder: moderngl.TextureCube | None = None
         self._undrawn_warned: set[str] = set()
         # glMultiDrawElementsIndirect is core in OpenGL 4.3; older drivers rewrite indices.
@@ -190,7 +195,17 @@ class ResourceManager:
     # ---- textures -------------------------------------------------------------------
 
     def texture(self, name: str, repeat: bool = True) -> moderngl.Texture:
-        """A mipmapped 2D texture from PNG/JPG/TGA, bottom row first as GL expects."""
+        """A mipmapped 2D texture from PNG/JPG/TGA, bottom row first as GL expects.
+
+        A ``skin:`` key is a joint palette (:meth:`joint_palette`); identity joints until
+        the skinning system has written it.
+        """
+        if name.startswith(PALETTE_PREFIX):
+            palette = self._palettes.get(name)
+            if palette is None:
+                identity = np.tile(np.eye(4, dtype=np.float32)[:3], (MAX_PALETTE, 1, 1))
+                palette = self.joint_palette(name, identity)
+            return palette
         key = (name, repeat)
         entry = self._textures.get(key)
         if entry is None:
@@ -397,6 +412,30 @@ class ResourceManager:
             )
             self._samplers[key] = sampler
         return sampler
+
+    def joint_palette(self, key: str, rows: np.ndarray) -> moderngl.Texture:
+        """Write a skinned mesh's joint matrices (n, 3, 4: the top rows) to its palette.
+
+        One RGBA32F texel a matrix row, three a joint, in one row of texels; read with
+        ``texelFetch`` by ``shaders/include/skinning.vert.glsl``. Made once a key (at the
+        size of the first write), then rewritten in place each frame.
+        """
+        data = np.ascontiguousarray(rows, dtype=np.float32).reshape(-1, 4)
+        palette = self._palettes.get(key)
+        if palette is None or palette.width < data.shape[0]:
+            self._check_open()
+            if palette is not None:
+                palette.release()
+            palette = self.ctx.texture((data.shape[0], 1), 4, dtype="f4")
+            palette.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            self._palettes[key] = palette
+        palette.write(data.tobytes(), viewport=(0, 0, data.shape[0], 1))
+        return palette
+
+    def release_palette(self, key: str) -> None:
+        palette = self._palettes.pop(key, None)
+        if palette is not None:
+            palette.release()
 
     def texture_sampler(self, spec: str) -> moderngl.Sampler:
         """A shared sampler object for a wrap and filter spec (:mod:`engine.render.samplers`).
@@ -619,6 +658,9 @@ class ResourceManager:
         gpu = GpuMesh(vbo, ibo, data.vertex_count, count, mode, {}, centre, radius, low, high)
         if data.texcoords1 is not None:
             gpu.uv1 = self.ctx.buffer(np.ascontiguousarray(data.texcoords1, np.float32).tobytes())
+        if data.joints is not None and data.weights is not None:
+            skin = np.hstack([data.joints, data.weights]).astype(np.float32)
+            gpu.skin = self.ctx.buffer(skin.tobytes())
         return gpu
 
     def vertex_array(self, mesh: Mesh, program_name: str) -> moderngl.VertexArray:
@@ -645,6 +687,8 @@ class ResourceManager:
         content: list[tuple[Any, ...]] = [(gpu.vbo, *_vertex_format(program))]
         if gpu.uv1 is not None and "in_texcoord1" in program:
             content.append((gpu.uv1, "2f", "in_texcoord1"))
+        if gpu.skin is not None and "in_joints" in program:
+            content.append((gpu.skin, "4f 4f", "in_joints", "in_weights"))
         vao = make_vertex_array(self.ctx, program, content, gpu.ibo, gpu.mode)
         self._check_gl(
             lambda: f"{self._gpu_name(gpu)}: vertex array for program {program_name!r}", vao
@@ -907,7 +951,7 @@ class ResourceManager:
         cubes = list(self._cubemaps.values())
         vaos = sum(len(g.vertex_arrays) for g in self._meshes.values())
         mesh_bytes = sum(
-            g.vbo.size + (g.ibo.size if g.ibo else 0) + (g.uv1.size if g.uv1 else 0)
+            g.vbo.size + sum(b.size for b in (g.ibo, g.uv1, g.skin) if b is not None)
             for g in self._meshes.values()
         )
         return {
@@ -921,6 +965,10 @@ class ResourceManager:
                 "bytes": sum(b.size for b, _ in self._buffers.values()),
             },
             "samplers": {"count": len(self._samplers), "bytes": 0},
+            "joint_palettes": {
+                "count": len(self._palettes),
+                "bytes": sum(p.width * 16 for p in self._palettes.values()),
+            },
             "drawn_textures": {
                 "count": len(self._dynamic) + (self._placeholder is not None),
                 "bytes": sum(e.nbytes for e in self._dynamic.values()),
@@ -958,6 +1006,9 @@ class ResourceManager:
             sampler.release()
         for key in list(self._dynamic):
             self.release_dynamic(key)
+        for palette in self._palettes.values():
+            palette.release()
+        self._palettes.clear()
         if self._placeholder is not None:
             self._placeholder.release()
             self._placeholder = None
@@ -1023,8 +1074,9 @@ def _release_mesh(gpu: GpuMesh) -> None:
         vao.release()
     gpu.vertex_arrays.clear()
     gpu.vbo.release()
-    if gpu.uv1 is not None:
-        gpu.uv1.release()
+    for extra in (gpu.uv1, gpu.skin):
+        if extra is not None:
+            extra.release()
     if gpu.ibo is not None:
         gpu.ibo.release()
 

@@ -34,6 +34,8 @@ class MeshData:
     indices: np.ndarray | None  # (m,) uint32, or None for a plain vertex list
     primitive: str = "triangles"  # "triangles", "triangle_strip", "lines" or "points"
     texcoords1: np.ndarray | None = None  # (n, 2): a second UV set, for model files
+    joints: np.ndarray | None = None  # (n, 4) float32 joint numbers of a skinned mesh
+    weights: np.ndarray | None = None  # (n, 4) float32 their weights, summing to 1
     # The interleaved block the attributes view, for a mesh built in_block.
     _block: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
 

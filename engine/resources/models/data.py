@@ -80,6 +80,16 @@ class ModelNode:
     # EXT_mesh_gpu_instancing: (n, 9) position, Euler degrees and scale of each instance
     # of the node's mesh, relative to the node; None: the mesh is drawn once, at the node.
     instances: np.ndarray | None = None
+    skin: int | None = None  # the skin its mesh is deformed by (an index into skins)
+
+
+@dataclass
+class ModelSkin:
+    """A skeleton: the joint nodes and each joint's inverse bind matrix (4x4, column vectors)."""
+
+    joints: list[int]
+    inverse_binds: np.ndarray  # (joints, 4, 4)
+    name: str = ""
 
 
 @dataclass
@@ -137,6 +147,7 @@ class ModelData:
     warnings: list[str] = field(default_factory=list)
     files: list = field(default_factory=list)  # list[Path]
     animations: list[ModelAnimation] = field(default_factory=list)
+    skins: list[ModelSkin] = field(default_factory=list)
 
     def animation(self, clip: str) -> ModelAnimation | None:
         """The clip named ``clip`` (or numbered, as text); the first when ``clip`` is empty."""
@@ -159,7 +170,8 @@ class ModelData:
             mesh = primitive.mesh
             for array in (mesh.positions, mesh.normals, mesh.tangents, mesh.texcoords):
                 total += array.nbytes
-            total += 0 if mesh.texcoords1 is None else mesh.texcoords1.nbytes
+            for extra in (mesh.texcoords1, mesh.joints, mesh.weights):
+                total += 0 if extra is None else extra.nbytes
             total += mesh.colours.nbytes + (0 if mesh.indices is None else mesh.indices.nbytes)
         return total + sum(len(i.data or b"") for i in self.images)
 

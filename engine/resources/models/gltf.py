@@ -55,6 +55,7 @@ from engine.resources.models.gltf_materials import MATERIAL_EXTENSIONS, read_mat
 from engine.resources.models.gltf_morph import default_weights, morphed
 from engine.resources.models.gltf_points import MODES as POINT_MODES
 from engine.resources.models.gltf_points import point_line_mesh
+from engine.resources.models.gltf_skin import read_skins, vertex_skin
 
 GLB_MAGIC = b"glTF"
 CHUNK_JSON = 0x4E4F534A
@@ -177,13 +178,12 @@ class _Reader:
         if isinstance(cameras, list) and cameras:
             count = len(cameras)
             self.note(f"{count} camera{'s' * (count > 1)} (the scene's camera draws; not used)")
-        skins = doc.get("skins")
-        if isinstance(skins, list) and skins:
-            self.note("skins (drawn in their bind pose)")
         self._images()
         self._materials()
         mesh_primitives = self._meshes()
         self._nodes(mesh_primitives)
+        self.model.skins = read_skins(self, self._list("skins"), len(self.model.nodes))
+        self._check_skins()
         self.model.animations = read_animations(
             self, self._list("animations"), len(self.model.nodes)
         )
@@ -506,6 +506,10 @@ class _Reader:
         texcoords1 = optional("TEXCOORD_1", (2,))
         colours = optional("COLOR_0", (3, 4))
         given_tangents = optional("TANGENT", (4,))
+        joints, joint_weights = optional("JOINTS_0", (4,)), optional("WEIGHTS_0", (4,))
+        skin = None
+        if joints is not None and joint_weights is not None:
+            skin = vertex_skin(self, joints, joint_weights, where)
         if primitive.get("targets"):
             base = {"POSITION": positions, "NORMAL": normals, "TANGENT": given_tangents}
             shaped = morphed(self, primitive["targets"], weights, base, count, where)
@@ -527,7 +531,14 @@ class _Reader:
             return ModelPrimitive(mesh, material, unlit=normals is None)
         triangles = geometry.triangle_list(indices, count, MODES[mode])
         mesh = build_mesh(
-            positions, normals, texcoords, colours, given_tangents, triangles, uv1=texcoords1
+            positions,
+            normals,
+            texcoords,
+            colours,
+            given_tangents,
+            triangles,
+            uv1=texcoords1,
+            skin=skin,
         )
         return ModelPrimitive(mesh, material)
 
@@ -589,6 +600,7 @@ class _Reader:
                 parent[child] = index
             node.children = list(children)
             node.instances = node_instances(self, item, f"node {index}")
+            node.skin = item.get("skin")
             if "weights" in item and "mesh" in item:
                 own = default_weights(self, item, f"node {index}")
                 mesh_item = self._item("meshes", item["mesh"], f"node {index}")
@@ -615,6 +627,23 @@ class _Reader:
         node.position = _floats3(translation)
         node.rotation = geometry.euler_xyz(rotation)
         node.scale = _floats3(scale)
+
+    def _check_skins(self) -> None:
+        for index, node in enumerate(self.model.nodes):
+            skin = node.skin
+            if skin is None:
+                continue
+            if not isinstance(skin, int) or not 0 <= skin < len(self.model.skins):
+                raise self.fail(
+                    f"node {index} names skin {skin!r}, but the file has {len(self.model.skins)}"
+                )
+            joints = len(self.model.skins[skin].joints)
+            for p in node.primitives:
+                mesh = self.model.primitives[p].mesh
+                if mesh.joints is not None and mesh.joints.size and mesh.joints.max() >= joints:
+                    raise self.fail(
+                        f"node {index}: a vertex names a joint past skin {skin}'s {joints}"
+                    )
 
     def _roots(self, items: list[Any], parent: dict[int, int]) -> list[int]:
         scenes = self._list("scenes")
@@ -656,6 +685,7 @@ def build_mesh(
     flip_v: bool = True,
     linear_colours: bool = True,
     uv1: np.ndarray | None = None,
+    skin: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> MeshData:
     """A MeshData in the engine's conventions from a primitive's (checked) arrays.
 
@@ -671,6 +701,7 @@ def build_mesh(
         texcoords = None if texcoords is None else texcoords[corners]
         colours = None if colours is None else colours[corners]
         uv1 = None if uv1 is None else uv1[corners]
+        skin = None if skin is None else (skin[0][corners], skin[1][corners])
         given_tangents = None
         per_face = geometry.normalised(geometry.face_normals(positions, np.arange(corners.size)))
         normals = np.repeat(per_face, 3, axis=0).astype(np.float32)
@@ -712,6 +743,8 @@ def build_mesh(
         np.ascontiguousarray(rgba, dtype=np.float32),
         np.ascontiguousarray(triangles, dtype=np.uint32),
         texcoords1=uv1,
+        joints=None if skin is None else np.ascontiguousarray(skin[0], dtype=np.float32),
+        weights=None if skin is None else np.ascontiguousarray(skin[1], dtype=np.float32),
     )
 
 
