@@ -140,3 +140,21 @@ def test_an_unlit_material_shows_its_base_colour_exactly(ctx, tmp_path):
     shown = pixels[(pixels != 0).any(axis=2)]
     expected = np.round(255 * linear_to_srgb(np.array([0.2, 0.6, 1.0])))
     assert shown.size and np.abs(shown - expected).max() <= 1  # no light, no shading
+
+
+def test_cesium_man_walks_skinned_on_the_gpu(ctx):
+    from engine.components import Animation
+
+    frames = []
+    for t in (0.0, 0.5):
+        stage = CorpusStage(ctx, "khronos/CesiumMan/glTF-Binary/CesiumMan.glb")
+        try:
+            stage.world.add_component(stage.model, Animation())
+            frames.append(stage.draw(t).astype(int))
+        finally:
+            stage.close()
+    shown = [(f.sum(axis=2) > 0) for f in frames]
+    assert all(s.mean() > 0.03 for s in shown)
+    assert (shown[0] != shown[1]).sum() > 0.1 * shown[0].sum(), "the pose changed"
+    r, g, b = (frames[0][..., i] for i in range(3))
+    assert ((b > r + 40) & shown[0]).sum() > 20, "its blue stripes: textured"
