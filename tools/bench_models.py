@@ -9,11 +9,17 @@ gallery models, generated OBJ grids at 1x, 10x and 100x (to see how cost grows),
 ``--file`` given (a real model: ``--file PATH``, relative to its folder).
 
     python tools/bench_models.py [--runs 5] [--file PATH ...] [--json PATH]
+        [--characters 1,100] [--corpus ../shared/corpus]
+
+Then, if the shared corpus is there, the engine's CPU cost a frame of animating and
+skinning that many CesiumMan (the animation and skin systems; the skinning itself runs
+on the GPU).
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import statistics
 import sys
@@ -21,6 +27,7 @@ import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -82,11 +89,80 @@ def contenders(root: Path, name: str) -> dict[str, Callable[[], object]]:
     return out
 
 
+class _CpuResources:
+    """What the model, animation and skin systems need of a resource manager, without GL:
+    the benchmark measures the engine's CPU work, and keeps the palettes as arrays."""
+
+    def __init__(self, root: Path) -> None:
+        self.finder = AssetFinder([root])
+        self.cache: dict[str, object] = {}
+        self.model_revision = 0
+
+    def model(self, name: str) -> object:
+        if name not in self.cache:
+            self.cache[name] = load_model(self.finder, name)
+        return self.cache[name]
+
+    def model_generation(self, name: str) -> int:
+        return 0
+
+    def joint_palette(self, key: str, rows: np.ndarray) -> None:
+        np.ascontiguousarray(rows, dtype=np.float32).tobytes()  # what the upload copies
+
+    def release_palette(self, key: str) -> None:
+        pass
+
+
+def character_rows(corpus: Path, counts: list[int], frames: int) -> list[dict[str, object]]:
+    """Engine CPU ms a frame to animate and skin ``count`` CesiumMan (systems only).
+
+    The animation and skin systems' numpy work plus the palette copy the upload makes;
+    the GPU's vertex skinning is not in it.
+    """
+    from engine.animation import AnimationSystem
+    from engine.clock import SceneClock
+    from engine.components import Animation, Model, Transform
+    from engine.model_system import ModelSystem
+    from engine.skinning import SkinSystem
+    from engine.world import World
+
+    man = "khronos/CesiumMan/glTF-Binary/CesiumMan.glb"
+    rows: list[dict[str, object]] = []
+    for count in counts:
+        world = World()
+        world.activate()
+        resources = _CpuResources(corpus)
+        get: Any = functools.partial(lambda r: r, resources)  # one world's resources
+        spawner = ModelSystem(world, get)
+        player = AnimationSystem(world, get, spawner)
+        skins = SkinSystem(world, get, spawner)
+        for i in range(count):
+            world.create_entity(Transform((i * 2.0, 0, 0)), Model(man), Animation(time=i * 0.1))
+        spawner.process()
+        times = []
+        for frame in range(frames):
+            start = time.perf_counter()
+            player.process(SceneClock(time=frame / 60.0))
+            skins.process()
+            times.append(time.perf_counter() - start)
+        rows.append({"characters": count, "ms a frame": statistics.median(times) * 1e3})
+        world.delete()
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--file", type=Path, action="append", default=[])
     parser.add_argument("--json", type=Path)
+    parser.add_argument(
+        "--characters",
+        default="1,100",
+        help="animated skinned CesiumMan counts to time (comma separated; empty: none)",
+    )
+    parser.add_argument(
+        "--corpus", type=Path, default=REPO_ROOT.parent.parent / "shared" / "corpus"
+    )
     args = parser.parse_args(argv)
     rows = []
     with tempfile.TemporaryDirectory() as folder:
@@ -115,8 +191,15 @@ def main(argv: list[str] | None = None) -> int:
     for r in rows:
         cells = " ".join(f"{r[n]:18.1f}" if n in r else f"{'-':>18}" for n in names)
         print(f"{r['file']:28} {r['bytes'] / 1024:8.0f} {r['triangles']:10d} {cells}")
+    counts = [int(c) for c in args.characters.split(",") if c.strip()]
+    characters = []
+    if counts and (args.corpus / "khronos" / "CesiumMan").is_dir():
+        characters = character_rows(args.corpus, counts, frames=max(10, args.runs * 4))
+        print(f"\n{'animated skinned CesiumMan':28} {'engine CPU ms a frame':>22}")
+        for c in characters:
+            print(f"{c['characters']:28} {c['ms a frame']:22.2f}")
     if args.json:
-        args.json.write_text(json.dumps(rows, indent=2))
+        args.json.write_text(json.dumps({"loads": rows, "characters": characters}, indent=2))
     return 0
 
 

@@ -3,10 +3,12 @@
 The standard library's ``json`` and numpy do the work: accessors become numpy views of
 their buffers (any component type, stride, normalisation, sparse substitution), checked
 against the bytes that really exist before anything is allocated, so a tiny file that
-claims a billion vertices is refused instead of exhausting memory. What Tarn does not
-draw (skins, morph targets, animation, Draco or meshopt compression, KTX2 images, other
-extensions) is named in the model's warnings and the rest loads; what makes the file
-unreadable is one :class:`~engine.errors.ResourceError` naming the file and the part.
+claims a billion vertices is refused instead of exhausting memory. Each feature beyond
+the container and accessors has its own module (materials and textures, compression,
+morph targets, points and lines, instancing, skins, animation); what Tarn does not draw
+(cameras, KTX2 images, other extensions) is named in the model's warnings and the rest
+loads; what makes the file unreadable is one :class:`~engine.errors.ResourceError`
+naming the file and the part.
 
 glTF is right-handed, +Y up, in metres, like the engine's world; its texture ``v`` runs
 down the image, the engine's up, so ``v`` is flipped here. Tangents given by the file are
