@@ -1,10 +1,11 @@
 """Play a model file's animation clips: sample them at a time and pose the node entities.
 
-Sampling follows the glTF specification: ``STEP`` holds each key's value, ``LINEAR``
-interpolates (rotations by spherical linear interpolation, the shorter way round),
-``CUBICSPLINE`` is the Hermite spline through the keys with the file's tangents scaled
-by the key interval (rotations normalised after). Before the first key a channel holds
-its first value, after the last its last.
+Sampling follows the glTF specification (:func:`sample`, one channel; the system samples
+in bulk with :class:`~engine.clip_sampler.ClipSampler`, which computes the same):
+``STEP`` holds each key's value, ``LINEAR`` interpolates (rotations by spherical linear
+interpolation, the shorter way round), ``CUBICSPLINE`` is the Hermite spline through the
+keys with the file's tangents scaled by the key interval (rotations normalised after).
+Before the first key a channel holds its first value, after the last its last.
 
 :class:`AnimationSystem` poses the parts :class:`~engine.model_system.ModelSystem` made
 for every entity with an :class:`~engine.components.Animation`, as a pure function of
@@ -21,6 +22,7 @@ from typing import TYPE_CHECKING, Any
 import esper
 import numpy as np
 
+from engine.clip_sampler import ChannelGroup, ClipSampler
 from engine.components import Animation, Model, Transform
 from engine.errors import TarnError
 from engine.resources.models.data import AnimationChannel, ModelAnimation
@@ -36,6 +38,13 @@ log = logging.getLogger(__name__)
 
 def sample(channel: AnimationChannel, t: float) -> np.ndarray:
     """The channel's value at clip time ``t`` (rotation: a unit quaternion x, y, z, w)."""
+    value = _sample(channel, t)
+    if channel.path == "rotation":
+        value = value / max(float(np.linalg.norm(value)), 1e-12)
+    return value
+
+
+def _sample(channel: AnimationChannel, t: float) -> np.ndarray:
     times = channel.times
     cubic = channel.interpolation == "CUBICSPLINE"
     values = channel.values[:, 1] if cubic else channel.values
@@ -54,8 +63,6 @@ def sample(channel: AnimationChannel, t: float) -> np.ndarray:
         return slerp(values[k], values[k + 1], s)
     else:
         out = (1.0 - s) * values[k] + s * values[k + 1]
-    if channel.path == "rotation":
-        out = out / max(float(np.linalg.norm(out)), 1e-12)
     return out
 
 
@@ -102,8 +109,16 @@ def pose(clip: ModelAnimation, t: float) -> dict[int, dict[str, np.ndarray]]:
     return out
 
 
+ATTRIBUTES = {"translation": "position", "rotation": "rotation", "scale": "scale"}
+
+
 class AnimationSystem(esper.Processor):
-    """Pose the node entities of every animated model from the scene clock."""
+    """Pose the node entities of every animated model from the scene clock.
+
+    Entities playing the same clip are sampled together (:class:`ClipSampler`: every
+    channel at every entity's clip time in a few numpy calls); the values are written
+    into the node transforms in place.
+    """
 
     def __init__(
         self,
@@ -115,13 +130,15 @@ class AnimationSystem(esper.Processor):
         self._resources = resources
         self._models = models
         self._warned: set[tuple[int, str]] = set()
+        self._samplers: dict[int, tuple[ModelAnimation, ClipSampler]] = {}
+        self._transforms: dict[int, tuple[dict[int, int], dict[int, Transform]]] = {}
 
     def process(self, clock: Any) -> None:
         scene_time = float(getattr(clock, "time", 0.0))
         resources = self._resources()
+        playing: dict[int, tuple[ModelAnimation, list[int], list[Animation]]] = {}
         for owner, (animation, model) in self.world.query(Animation, Model):
-            nodes = self._models.node_entities(owner)
-            if not nodes:
+            if not self._models.node_entities(owner):
                 continue  # not spawned yet (or its file failed: the model system says so)
             try:
                 data = resources.model(model.source)
@@ -131,27 +148,48 @@ class AnimationSystem(esper.Processor):
             if clip is None:
                 self._warn(owner, model.source, animation.clip, [a.name for a in data.animations])
                 continue
-            t = clip_time(animation, clip.duration, scene_time)
-            self._apply(pose(clip, t), nodes)
+            entry = playing.setdefault(id(clip), (clip, [], []))
+            entry[1].append(owner)
+            entry[2].append(animation)
+        samplers = {}
+        for key, (clip, owners, animations) in playing.items():
+            cached = self._samplers.get(key)
+            sampler = cached[1] if cached is not None and cached[0] is clip else ClipSampler(clip)
+            samplers[key] = (clip, sampler)
+            duration = clip.duration  # once a clip: it walks every channel
+            times = np.array([clip_time(a, duration, scene_time) for a in animations])
+            self._pose(owners, sampler.sample(times))
+        self._samplers = samplers  # only clips still playing stay cached
+        for owner in [o for o in self._transforms if not self._models.node_entities(o)]:
+            del self._transforms[owner]
 
-    def _apply(self, posed: dict[int, dict[str, np.ndarray]], nodes: dict[int, int]) -> None:
-        # Every rotation of the pose converted to Euler degrees in one numpy call.
-        rotated = [node for node, values in posed.items() if "rotation" in values]
-        angles: dict[int, np.ndarray] = {}
-        if rotated:
-            quaternions = np.array([posed[node]["rotation"] for node in rotated])
-            angles = dict(zip(rotated, quaternions_to_euler(quaternions), strict=True))
-        for node, values in posed.items():
-            entity = nodes.get(node)
-            if entity is None or not esper.entity_exists(entity):
-                continue
-            transform = self.world.component(entity, Transform)
-            if "translation" in values:
-                transform.position = values["translation"]
-            if node in angles:
-                transform.rotation = angles[node]
-            if "scale" in values:
-                transform.scale = values["scale"]
+    def _pose(self, owners: list[int], sampled: list[tuple[ChannelGroup, np.ndarray]]) -> None:
+        """Write each group's values (C, g, width) into the owners' node transforms."""
+        node_transforms = [self._node_transforms(owner) for owner in owners]
+        for group, values in sampled:
+            if group.path == "rotation":  # all of them to Euler degrees in one call
+                values = quaternions_to_euler(values.reshape(-1, 4)).reshape(len(owners), -1, 3)
+            attribute = ATTRIBUTES[group.path]
+            nodes = group.nodes.tolist()
+            for transforms, row in zip(node_transforms, values, strict=True):
+                for node, value in zip(nodes, row, strict=True):
+                    transform = transforms.get(node)
+                    if transform is not None:
+                        getattr(transform, attribute)[...] = value  # in place: the store sees it
+
+    def _node_transforms(self, owner: int) -> dict[int, Transform]:
+        """Node index -> transform of ``owner``'s parts, cached until they are respawned."""
+        nodes = self._models.node_entities(owner)
+        cached = self._transforms.get(owner)
+        if cached is not None and cached[0] is nodes:
+            return cached[1]
+        transforms = {
+            node: self.world.component(entity, Transform)
+            for node, entity in nodes.items()
+            if esper.entity_exists(entity)
+        }
+        self._transforms[owner] = (nodes, transforms)
+        return transforms
 
     def _warn(self, owner: int, source: str, clip: str, names: list[str]) -> None:
         if (owner, clip) in self._warned:

@@ -35,27 +35,40 @@ def palette_key(owner: int, node: int) -> str:
 
 
 def node_matrices(data: ModelData, local: np.ndarray) -> np.ndarray:
-    """(nodes, 4, 4) matrices relative to the model's root from (nodes, 4, 4) local ones."""
+    """(..., nodes, 4, 4) matrices relative to the model's root from local ones.
+
+    Any leading axes (one per character) are composed together: a loop over the nodes,
+    parents first, each step a batched matrix product.
+    """
     out = np.array(local, dtype=np.float64)
-    stack = [(root, np.eye(4)) for root in data.roots]
+    order: list[tuple[int, int]] = []  # (node, parent or -1), parents first
+    stack = [(root, -1) for root in data.roots]
     while stack:
         index, parent = stack.pop()
-        out[index] = parent @ local[index]
-        stack.extend((child, out[index]) for child in data.nodes[index].children)
+        order.append((index, parent))
+        stack.extend((child, index) for child in data.nodes[index].children)
+    for index, parent in order:
+        if parent >= 0:
+            out[..., index, :, :] = out[..., parent, :, :] @ local[..., index, :, :]
     return out
 
 
 def joint_matrices(data: ModelData, node: int, world: np.ndarray) -> np.ndarray:
-    """(joints, 4, 4) skinning matrices of ``node``'s skin from root-relative node matrices."""
+    """(..., joints, 4, 4) skinning matrices of ``node``'s skin from root-relative ones."""
     skin_index = data.nodes[node].skin
     assert skin_index is not None
     skin = data.skins[skin_index]
-    joints = world[np.asarray(skin.joints)]
-    return np.linalg.inv(world[node]) @ joints @ skin.inverse_binds
+    joints = world[..., np.asarray(skin.joints), :, :]
+    inverse = np.linalg.inv(world[..., node, :, :])[..., None, :, :]
+    return inverse @ joints @ skin.inverse_binds
 
 
 class SkinSystem(esper.Processor):
-    """Write every skinned part's joint palette from its model's node entities."""
+    """Write every skinned part's joint palette from its model's node entities.
+
+    Characters of one model are computed together: their node matrices in one batch,
+    then one palette upload each.
+    """
 
     def __init__(
         self, world: World, resources: Callable[[], ResourceManager], models: ModelSystem
@@ -64,10 +77,11 @@ class SkinSystem(esper.Processor):
         self._resources = resources
         self._models = models
         self._written: dict[str, int] = {}  # palette key -> owner
+        self._transforms: dict[int, tuple[dict[int, int], list[Transform | None]]] = {}
 
     def process(self, *args: Any) -> None:
         resources = self._resources()
-        live: set[str] = set()
+        by_model: dict[str, tuple[ModelData, list[int]]] = {}
         for owner, model in self.world.component_list(Model):
             nodes = self._models.node_entities(owner)
             if not nodes:
@@ -76,29 +90,52 @@ class SkinSystem(esper.Processor):
                 data = resources.model(model.source)
             except TarnError:
                 continue
+            if data.skins and len(nodes) == len(data.nodes):
+                by_model.setdefault(model.source, (data, []))[1].append(owner)
+        live: set[str] = set()
+        for data, owners in by_model.values():
             skinned = [i for i, n in enumerate(data.nodes) if n.skin is not None and n.primitives]
-            if not skinned or len(nodes) != len(data.nodes):
-                continue
-            world = node_matrices(data, self._locals(data, nodes))
+            world = node_matrices(data, self._locals(data, owners))
             for node in skinned:
-                key = palette_key(owner, node)
-                rows = joint_matrices(data, node, world)[:, :3, :]
-                resources.joint_palette(key, rows)
-                self._written[key] = owner
-                live.add(key)
+                rows = joint_matrices(data, node, world)[..., :3, :]
+                for owner, palette in zip(owners, rows, strict=True):
+                    key = palette_key(owner, node)
+                    resources.joint_palette(key, palette)
+                    self._written[key] = owner
+                    live.add(key)
         for key in [k for k in self._written if k not in live]:
             del self._written[key]
             resources.release_palette(key)
+        for owner in [o for o in self._transforms if not self._models.node_entities(o)]:
+            del self._transforms[owner]
 
-    def _locals(self, data: ModelData, nodes: dict[int, int]) -> np.ndarray:
-        """Each node entity's own matrix, built in one numpy call."""
+    def _locals(self, data: ModelData, owners: list[int]) -> np.ndarray:
+        """(owners, nodes, 4, 4): each node entity's own matrix, built in one numpy call."""
         count = len(data.nodes)
-        trs = np.zeros((count, 9))
-        trs[:, 6:] = 1.0
+        trs = np.zeros((len(owners), count, 9), dtype=np.float32)
+        trs[..., 6:] = 1.0
+        for c, owner in enumerate(owners):
+            for index, transform in enumerate(self._node_transforms(owner, count)):
+                if transform is not None:
+                    row = trs[c, index]
+                    row[:3], row[3:6], row[6:] = (
+                        transform.position,
+                        transform.rotation,
+                        transform.scale,
+                    )
+        flat = trs.reshape(-1, 9)
+        local = np.tile(np.eye(4), (flat.shape[0], 1, 1))
+        local[:, :3, :] = trs_rows(flat[:, :3], flat[:, 3:6], flat[:, 6:])
+        return local.reshape(len(owners), count, 4, 4)
+
+    def _node_transforms(self, owner: int, count: int) -> list[Transform | None]:
+        nodes = self._models.node_entities(owner)
+        cached = self._transforms.get(owner)
+        if cached is not None and cached[0] is nodes:
+            return cached[1]
+        transforms: list[Transform | None] = [None] * count
         for index, entity in nodes.items():
             if esper.entity_exists(entity):
-                transform = self.world.component(entity, Transform)
-                trs[index] = (*transform.position, *transform.rotation, *transform.scale)
-        local = np.tile(np.eye(4), (count, 1, 1))
-        local[:, :3, :] = trs_rows(trs[:, :3], trs[:, 3:6], trs[:, 6:])
-        return local
+                transforms[index] = self.world.component(entity, Transform)
+        self._transforms[owner] = (nodes, transforms)
+        return transforms

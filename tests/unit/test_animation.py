@@ -137,3 +137,27 @@ def test_the_system_poses_nodes_from_the_scene_time_alone(
         player.process(SceneClock(time=t))
     node = spawner.node_entities(owner)[0]
     assert world.component(node, Transform).position[1] == pytest.approx(height)
+
+
+@pytest.mark.parametrize("interpolation", ["STEP", "LINEAR", "CUBICSPLINE"])
+@pytest.mark.parametrize("path", ["translation", "rotation"])
+def test_bulk_sampling_equals_one_channel_at_a_time(interpolation: str, path: str):
+    from engine.clip_sampler import ClipSampler
+    from engine.resources.models.data import ModelAnimation
+
+    rng = np.random.default_rng(len(interpolation) + len(path))
+    width = 4 if path == "rotation" else 3
+    times = np.cumsum(rng.uniform(0.1, 0.5, 5))
+    shape = (5, 3, width) if interpolation == "CUBICSPLINE" else (5, width)
+    channels = []
+    for node in range(3):
+        values = rng.uniform(-1, 1, shape)
+        if path == "rotation" and interpolation != "CUBICSPLINE":
+            values /= np.linalg.norm(values, axis=-1, keepdims=True)
+        channels.append(AnimationChannel(node, path, times, values, interpolation))
+    sampler = ClipSampler(ModelAnimation("clip", channels))
+    moments = np.concatenate([[times[0] - 1, times[-1] + 1], times, rng.uniform(0, 3, 20)])
+    ((group, values),) = sampler.sample(moments)
+    for c, t in enumerate(moments):
+        for g, node in enumerate(group.nodes):
+            assert np.allclose(values[c, g], sample(channels[node], float(t)), atol=1e-9)
