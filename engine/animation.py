@@ -167,6 +167,9 @@ class AnimationSystem(esper.Processor):
         """Write each group's values (C, g, width) into the owners' node transforms."""
         node_transforms = [self._node_transforms(owner) for owner in owners]
         for group, values in sampled:
+            if group.path == "weights":
+                self._weigh(owners, group.nodes.tolist(), values)
+                continue
             if group.path == "rotation":  # all of them to Euler degrees in one call
                 values = quaternions_to_euler(values.reshape(-1, 4)).reshape(len(owners), -1, 3)
             attribute = ATTRIBUTES[group.path]
@@ -176,6 +179,19 @@ class AnimationSystem(esper.Processor):
                     transform = transforms.get(node)
                     if transform is not None:
                         getattr(transform, attribute)[...] = value  # in place: the store sees it
+
+    def _weigh(self, owners: list[int], nodes: list[int], values: np.ndarray) -> None:
+        """Morph weights into the parts' MorphWeights (the morph system reshapes them)."""
+        for owner, row in zip(owners, values, strict=True):
+            morphs = self._models.morph_weights(owner)
+            for node, weights in zip(nodes, row, strict=True):
+                target = morphs.get(node)
+                if target is None:
+                    continue
+                if target.weights.shape == weights.shape:
+                    target.weights[...] = weights
+                else:
+                    target.weights = np.array(weights, dtype=np.float32)
 
     def _node_transforms(self, owner: int) -> dict[int, Transform]:
         """Node index -> transform of ``owner``'s parts, cached until they are respawned."""

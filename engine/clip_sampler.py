@@ -17,7 +17,7 @@ from engine.resources.models.data import ModelAnimation
 
 @dataclass
 class ChannelGroup:
-    path: str  # translation, rotation or scale
+    path: str  # translation, rotation, scale or weights
     interpolation: str
     nodes: np.ndarray  # (g,) the node each stacked channel animates
     times: np.ndarray  # (keys,)
@@ -28,12 +28,13 @@ class ClipSampler:
     """The clip's channels grouped for bulk sampling (built once a clip)."""
 
     def __init__(self, clip: ModelAnimation) -> None:
-        grouped: dict[tuple[str, str, bytes], list[int]] = {}
+        grouped: dict[tuple[str, str, bytes, int], list[int]] = {}
         for index, channel in enumerate(clip.channels):
-            key = (channel.path, channel.interpolation, channel.times.tobytes())
+            width = channel.values.shape[-1]  # morph weights: as many as the mesh's targets
+            key = (channel.path, channel.interpolation, channel.times.tobytes(), width)
             grouped.setdefault(key, []).append(index)
         self.groups = []
-        for (path, interpolation, _), members in grouped.items():
+        for (path, interpolation, _, _), members in grouped.items():
             channels = [clip.channels[i] for i in members]
             self.groups.append(
                 ChannelGroup(

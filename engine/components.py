@@ -534,6 +534,17 @@ class Sway:
     phase: Annotated[float, Range(-1e6, 1e6), Doc("seconds added to the scene time")] = 0.0
 
 
+@dataclass(eq=False)
+class MorphWeights:
+    """A model part's morph target weights as animated (runtime only, never saved).
+
+    The animation system writes ``weights`` in place; the morph system reshapes the part's
+    own copy of its mesh when they change.
+    """
+
+    weights: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.float32))
+
+
 @dataclass
 class Animation:
     """Play one of the entity's model's animation clips, as a pure function of scene time.

@@ -28,7 +28,16 @@ import esper
 import numpy as np
 
 from engine.clock import SceneClock
-from engine.components import Material, Mesh, Model, ModelPart, ModelRoot, Sway, Transform
+from engine.components import (
+    Material,
+    Mesh,
+    Model,
+    ModelPart,
+    ModelRoot,
+    MorphWeights,
+    Sway,
+    Transform,
+)
 from engine.errors import TarnError
 from engine.resources.models import ModelData, ModelMaterial
 from engine.skinning import SKIN_PROGRAM, palette_key
@@ -38,6 +47,7 @@ if TYPE_CHECKING:
     from engine.resources.manager import ResourceManager
 
 DEFAULT_PROGRAM = "lit"
+MORPH_PARTS = 1 << 20  # a part's own mesh key: owner * MORPH_PARTS + node
 RETRY_SECONDS = 1.0  # a model that failed to load is tried again at most this often
 
 
@@ -48,6 +58,7 @@ class _Spawned:
     generation: int
     parts: list[int] = field(default_factory=list)
     nodes: dict[int, int] = field(default_factory=dict)  # node index -> its entity
+    morphs: dict[int, MorphWeights] = field(default_factory=dict)  # animated weights
 
 
 def model_material(material: ModelMaterial, model: Model, mirrored: bool = False) -> Material:
@@ -99,6 +110,12 @@ class ModelSystem(esper.Processor):
         """Node index -> the entity made for it, for ``owner``'s model (empty if none)."""
         spawned = self._spawned.get(owner)
         return spawned.nodes if spawned is not None else {}
+
+    def morph_weights(self, owner: int) -> dict[int, MorphWeights]:
+        """Node index -> the weights its parts are reshaped by, for nodes whose file
+        animates them (empty if none)."""
+        spawned = self._spawned.get(owner)
+        return spawned.morphs if spawned is not None else {}
 
     def process(self, *args: Any) -> None:
         world = self.world
@@ -176,6 +193,16 @@ class ModelSystem(esper.Processor):
             return made
 
         nodes: dict[int, int] = {}
+        morphs: dict[int, MorphWeights] = {}
+        animated = {c.node for a in data.animations for c in a.channels if c.path == "weights"}
+
+        def mesh_for(node: int, primitive: int) -> Mesh:
+            mesh = model_mesh(model.source, primitive)
+            if node in animated and data.primitives[primitive].morph is not None:
+                # Its own copy of the geometry, reshaped as its weights animate.
+                mesh.params["part"] = float(owner * MORPH_PARTS + node)
+            return mesh
+
         stack = [(index, root, False) for index in reversed(data.roots)]
         while stack:
             index, parent, mirrored = stack.pop()
@@ -188,27 +215,32 @@ class ModelSystem(esper.Processor):
             primitives = node.primitives
             palette = palette_key(owner, index) if node.skin is not None else ""
             alone = len(primitives) == 1 and node.instances is None
+            if index in animated and any(data.primitives[p].morph for p in primitives):
+                morphs[index] = MorphWeights()
             if alone:
                 components += [
-                    model_mesh(model.source, primitives[0]),
+                    mesh_for(index, primitives[0]),
                     material_for(primitives[0], mirrored, palette),
                 ]
+                if index in morphs:
+                    components.append(morphs[index])
             entity = nodes[index] = world.create_entity(*components)
             parts.append(entity)
             if not alone:
                 # Several primitives, or instances: an entity each, hanging from the node.
                 for place, flipped in _placements(node.instances, mirrored):
                     for p in primitives:
-                        parts.append(
-                            world.create_entity(
-                                place(),
-                                ModelPart(owner, entity, index),
-                                model_mesh(model.source, p),
-                                material_for(p, flipped, palette),
-                            )
-                        )
+                        made = [
+                            place(),
+                            ModelPart(owner, entity, index),
+                            mesh_for(index, p),
+                            material_for(p, flipped, palette),
+                        ]
+                        if index in morphs:
+                            made.append(morphs[index])
+                        parts.append(world.create_entity(*made))
             stack.extend((child, entity, mirrored) for child in reversed(node.children))
-        self._spawned[owner] = _Spawned(model, key, generation, parts, nodes)
+        self._spawned[owner] = _Spawned(model, key, generation, parts, nodes, morphs)
         watchers = model.__dict__.setdefault("_watchers", [])
         if self._changes not in watchers:
             watchers.append(self._changes)

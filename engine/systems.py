@@ -187,6 +187,7 @@ def engine_systems(
     from engine.follow_camera import FollowCameraSystem
     from engine.hierarchy import HierarchySystem
     from engine.model_system import ModelSystem, SwaySystem
+    from engine.morphing import MorphSystem
     from engine.skinning import SkinSystem
 
     models = ModelSystem(world, resources)
@@ -195,6 +196,7 @@ def engine_systems(
         (SwaySystem(world), band_priority("update", 0)),
         (AnimationSystem(world, resources, models), band_priority("update", 0)),
         (SkinSystem(world, resources, models), band_priority("late_update", 0)),
+        (MorphSystem(world, resources), band_priority("late_update", 0)),
         (FollowCameraSystem(world, resources), band_priority("late_update", LAST)),
         (HierarchySystem(world), band_priority("before_render", LAST)),
     ]
@@ -207,6 +209,7 @@ def engine_system_classes() -> tuple[type, ...]:
     from engine.follow_camera import FollowCameraSystem
     from engine.hierarchy import HierarchySystem
     from engine.model_system import ModelSystem, SwaySystem
+    from engine.morphing import MorphSystem
     from engine.skinning import SkinSystem
 
     return (
@@ -215,6 +218,7 @@ def engine_system_classes() -> tuple[type, ...]:
         SwaySystem,
         AnimationSystem,
         SkinSystem,
+        MorphSystem,
         FollowCameraSystem,
         HierarchySystem,
     )

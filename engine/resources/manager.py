@@ -560,6 +560,19 @@ class ResourceManager:
             self._meshes[key] = gpu
         return gpu
 
+    def rewrite_vertices(self, mesh: Mesh, data: meshes.MeshData) -> None:
+        """Write new vertices (same count, same layout) over ``mesh``'s uploaded ones.
+
+        For geometry that changes shape each frame (a model part's animated morph
+        targets): the buffer is kept, only its bytes change.
+        """
+        gpu = self.mesh(mesh)
+        if data.vertex_count != gpu.vertex_count:
+            raise ResourceError(
+                f"{_mesh_name(mesh)}: {data.vertex_count} vertices for a mesh of {gpu.vertex_count}"
+            )
+        gpu.vbo.write(data.interleaved().tobytes())
+
     def build_mesh_data(self, mesh: Mesh) -> meshes.MeshData:
         params = dict(mesh.params)
         try:

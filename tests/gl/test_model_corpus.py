@@ -158,3 +158,20 @@ def test_cesium_man_walks_skinned_on_the_gpu(ctx):
     assert (shown[0] != shown[1]).sum() > 0.1 * shown[0].sum(), "the pose changed"
     r, g, b = (frames[0][..., i] for i in range(3))
     assert ((b > r + 40) & shown[0]).sum() > 20, "its blue stripes: textured"
+
+
+def test_simple_morph_changes_shape_as_its_weights_animate(ctx):
+    from engine.components import Animation
+
+    shapes = []
+    for t in (0.0, 1.0):
+        stage = CorpusStage(ctx, "khronos/SimpleMorph/glTF/SimpleMorph.gltf", pitch=0.0)
+        try:
+            stage.world.add_component(stage.model, Animation())
+            shapes.append(stage.draw(t).sum(axis=2) > 0)
+        finally:
+            stage.close()
+    assert shapes[0].sum() > 100 and shapes[1].sum() > 100
+    assert (shapes[0] != shapes[1]).sum() > 0.3 * shapes[0].sum()
+    width = shapes[1].shape[1]
+    assert shapes[1][:, width // 2 :].sum() > shapes[1][:, : width // 2].sum()  # leans right

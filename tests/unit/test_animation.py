@@ -161,3 +161,37 @@ def test_bulk_sampling_equals_one_channel_at_a_time(interpolation: str, path: st
     for c, t in enumerate(moments):
         for g, node in enumerate(group.nodes):
             assert np.allclose(values[c, g], sample(channels[node], float(t)), atol=1e-9)
+
+
+class MorphModels(CpuModels):
+    """A CPU resource manager that keeps the vertices the morph system writes."""
+
+    def __init__(self, root: Path) -> None:
+        super().__init__(root)
+        self.written: dict[str, np.ndarray] = {}
+
+    def rewrite_vertices(self, mesh, data) -> None:
+        self.written[mesh.key()] = data.positions.copy()
+
+
+@pytest.mark.parametrize("t", [0.0, 0.6, 1.0, 2.5])
+def test_animated_morph_weights_reshape_the_parts_own_mesh(world: World, t: float):
+    from engine.components import Mesh
+    from engine.morphing import MorphSystem
+
+    source = "khronos/SimpleMorph/glTF/SimpleMorph.gltf"
+    models = MorphModels(CORPUS)
+    spawner = ModelSystem(world, lambda: models)
+    owner = world.create_entity(Transform(), Model(source), Animation())
+    spawner.process()
+    AnimationSystem(world, lambda: models, spawner).process(SceneClock(time=t))  # type: ignore[arg-type]
+    MorphSystem(world, lambda: models).process()  # type: ignore[arg-type]
+    data = models.model(source)
+    (channel,) = data.animations[0].channels
+    weights = sample(channel, t)
+    morph = data.primitives[0].morph
+    expected = morph.rest_positions + np.tensordot(weights, morph.positions, axes=1)
+    (node,) = spawner.morph_weights(owner)
+    mesh = world.component(spawner.node_entities(owner)[node], Mesh)
+    assert np.allclose(models.written[mesh.key()], expected, atol=1e-6)
+    assert mesh.key() != f"model|{source}"  # its own copy, not the file's shared mesh

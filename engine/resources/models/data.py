@@ -54,6 +54,33 @@ class ModelMaterial:
 
 
 @dataclass
+class MorphTargets:
+    """A primitive's morph targets in its drawn vertex order, for weights that animate.
+
+    ``rest_*`` are the shape at all weights 0; ``positions`` and ``normals`` are each
+    target's displacements, (targets, vertices, 3).
+    """
+
+    rest_positions: np.ndarray
+    rest_normals: np.ndarray
+    positions: np.ndarray
+    normals: np.ndarray | None
+
+    def shape(self, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Positions and (unit) normals at ``weights`` (one a target; missing ones 0)."""
+        w = np.zeros(self.positions.shape[0], dtype=np.float32)
+        given = np.asarray(weights, dtype=np.float32).reshape(-1)[: w.size]
+        w[: given.size] = given
+        positions = self.rest_positions + np.tensordot(w, self.positions, axes=1)
+        normals = self.rest_normals
+        if self.normals is not None:
+            normals = normals + np.tensordot(w, self.normals, axes=1)
+            length = np.linalg.norm(normals, axis=1, keepdims=True)
+            normals = normals / np.maximum(length, 1e-12)
+        return positions.astype(np.float32), normals.astype(np.float32)
+
+
+@dataclass
 class ModelPrimitive:
     """One drawable piece: triangles, lines or points with one material (an index)."""
 
@@ -61,6 +88,7 @@ class ModelPrimitive:
     material: int | None = None
     name: str = ""
     unlit: bool = False  # points or lines without normals: nothing to light them by
+    morph: MorphTargets | None = None  # kept for animated weights; None: no targets
 
 
 @dataclass
@@ -96,7 +124,8 @@ class ModelSkin:
 class AnimationChannel:
     """One animated property of one node: key times and the values at them.
 
-    ``path`` is ``translation``, ``rotation`` (quaternions x, y, z, w) or ``scale``;
+    ``path`` is ``translation``, ``rotation`` (quaternions x, y, z, w), ``scale`` or
+    ``weights`` (one value a morph target);
     ``values`` is (keys, width), or (keys, 3, width) for ``CUBICSPLINE`` (in-tangent,
     value, out-tangent); ``interpolation`` is ``STEP``, ``LINEAR`` or ``CUBICSPLINE``.
     """

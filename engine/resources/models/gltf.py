@@ -54,7 +54,12 @@ from engine.resources.models.gltf_compression import (
 )
 from engine.resources.models.gltf_instancing import node_instances
 from engine.resources.models.gltf_materials import MATERIAL_EXTENSIONS, read_material
-from engine.resources.models.gltf_morph import default_weights, morphed
+from engine.resources.models.gltf_morph import (
+    default_weights,
+    morph_targets,
+    morphed,
+    target_deltas,
+)
 from engine.resources.models.gltf_points import MODES as POINT_MODES
 from engine.resources.models.gltf_points import point_line_mesh
 from engine.resources.models.gltf_skin import read_skins, vertex_skin
@@ -512,9 +517,12 @@ class _Reader:
         skin = None
         if joints is not None and joint_weights is not None:
             skin = vertex_skin(self, joints, joint_weights, where)
+        deltas: list[dict[str, np.ndarray]] = []
+        rest_positions, rest_normals = positions, normals
         if primitive.get("targets"):
+            deltas = target_deltas(self, primitive["targets"], count, where)
             base = {"POSITION": positions, "NORMAL": normals, "TANGENT": given_tangents}
-            shaped = morphed(self, primitive["targets"], weights, base, count, where)
+            shaped = morphed(self, deltas, weights, base, where)
             positions, normals, given_tangents = (shaped[k] for k in base)  # type: ignore[assignment]
         indices = draco_indices
         if indices is not None:
@@ -542,7 +550,15 @@ class _Reader:
             uv1=texcoords1,
             skin=skin,
         )
-        return ModelPrimitive(mesh, material)
+        built = ModelPrimitive(mesh, material)
+        if deltas:  # kept for animated weights, in the order build_mesh left the vertices
+            flat = rest_normals is None  # build_mesh split the triangles apart
+            normals_rest = (
+                mesh.normals if rest_normals is None else geometry.normalised(rest_normals)
+            )
+            corners = triangles.astype(np.int64) if flat else None
+            built.morph = morph_targets(deltas, rest_positions, normals_rest, corners)
+        return built
 
     def _material_index(self, primitive: dict[str, Any], where: str) -> int | None:
         material = primitive.get("material")

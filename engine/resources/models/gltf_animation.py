@@ -2,7 +2,8 @@
 
 Key times and values are checked when the file is read (times non-decreasing and
 finite, as many values as the interpolation needs), so playing a clip never fails.
-Morph weight channels are named in the warnings: weights are applied once at load.
+Morph weight channels hold one value a target a key (:class:`~engine.components.MorphWeights`
+carries them to the morph system).
 """
 
 from __future__ import annotations
@@ -57,10 +58,7 @@ def _channel(
         return None  # an extension's target (KHR_animation_pointer): not ours
     if not isinstance(node, int) or not 0 <= node < node_count:
         raise reader.fail(f"{where} targets node {node!r}, but the file has {node_count}")
-    if path == "weights":
-        reader.note("morph weight animation (drawn at the mesh's default weights)")
-        return None
-    if path not in WIDTHS:
+    if path not in WIDTHS and path != "weights":
         raise reader.fail(f"{where} animates {path!r} (translation, rotation, scale, weights)")
     index = channel.get("sampler")
     if not isinstance(index, int) or not 0 <= index < len(samplers):
@@ -78,10 +76,14 @@ def _channel(
     times = times.reshape(-1).astype(np.float64)
     if not np.isfinite(times).all() or (np.diff(times) < 0).any():
         raise reader.fail(f"{where}'s key times are not finite and non-decreasing")
-    width = WIDTHS[path]
+    per_key = 3 if interpolation == "CUBICSPLINE" else 1
+    if path == "weights":  # scalars: one a morph target a key (three for cubic keys)
+        if values.shape[1] != 1 or values.shape[0] % (per_key * times.size):
+            raise reader.fail(f"{where}'s weights do not divide among its {times.size} keys")
+        values = values.reshape(per_key * times.size, -1)
+    width = WIDTHS[path] if path in WIDTHS else int(values.shape[1])
     if values.shape[1] != width:
         raise reader.fail(f"{where}'s {path} values are {values.shape[1]} wide, not {width}")
-    per_key = 3 if interpolation == "CUBICSPLINE" else 1
     if values.shape[0] != per_key * times.size:
         raise reader.fail(
             f"{where}: {times.size} key times need {per_key * times.size} values "

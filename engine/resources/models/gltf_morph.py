@@ -13,6 +13,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from engine.errors import ResourceError
+from engine.resources.models.data import MorphTargets
 
 MORPHED = (("POSITION", 3), ("NORMAL", 3), ("TANGENT", 3))
 
@@ -36,28 +37,17 @@ def default_weights(reader: Reader, mesh: dict[str, Any], where: str) -> list[fl
     return out
 
 
-def morphed(
-    reader: Reader,
-    targets: Any,
-    weights: list[float],
-    base: dict[str, np.ndarray | None],
-    count: int,
-    where: str,
-) -> dict[str, np.ndarray | None]:
-    """``base`` (POSITION, NORMAL, TANGENT arrays) with the weighted targets added."""
+def target_deltas(
+    reader: Reader, targets: Any, count: int, where: str
+) -> list[dict[str, np.ndarray]]:
+    """Each target's displacements by attribute name, checked against the vertex count."""
     if not isinstance(targets, list) or not all(isinstance(t, dict) for t in targets):
         raise reader.fail(f"{where}'s targets is not an array of objects")
-    if weights and len(weights) != len(targets):
-        raise reader.fail(f"{where} has {len(targets)} morph targets but {len(weights)} weights")
-    out = {
-        name: None if array is None else np.array(array, np.float32) for name, array in base.items()
-    }
-    for number, (target, weight) in enumerate(zip(targets, weights, strict=False)):
-        if weight == 0.0:
-            continue
+    out: list[dict[str, np.ndarray]] = []
+    for number, target in enumerate(targets):
+        deltas: dict[str, np.ndarray] = {}
         for name, width in MORPHED:
-            array = out.get(name)
-            if name not in target or array is None:
+            if name not in target:
                 continue
             delta = reader.accessor(target[name], f"{where}'s target {number} {name}")
             if delta.shape != (count, width):
@@ -65,5 +55,49 @@ def morphed(
                     f"{where}'s target {number} {name} is {delta.shape}, "
                     f"expected ({count}, {width})"
                 )
-            array[:, :width] += np.float32(weight) * delta
+            deltas[name] = delta
+        out.append(deltas)
     return out
+
+
+def morphed(
+    reader: Reader,
+    deltas: list[dict[str, np.ndarray]],
+    weights: list[float],
+    base: dict[str, np.ndarray | None],
+    where: str,
+) -> dict[str, np.ndarray | None]:
+    """``base`` (POSITION, NORMAL, TANGENT arrays) with the weighted targets added."""
+    if weights and len(weights) != len(deltas):
+        raise reader.fail(f"{where} has {len(deltas)} morph targets but {len(weights)} weights")
+    out = {k: None if array is None else np.array(array, np.float32) for k, array in base.items()}
+    for target, weight in zip(deltas, weights, strict=False):
+        if weight == 0.0:
+            continue
+        for name, delta in target.items():
+            array = out.get(name)
+            if array is not None:
+                array[:, : delta.shape[1]] += np.float32(weight) * delta
+    return out
+
+
+def morph_targets(
+    deltas: list[dict[str, np.ndarray]],
+    rest_positions: np.ndarray,
+    rest_normals: np.ndarray,
+    corners: np.ndarray | None,
+) -> MorphTargets:
+    """The targets in the drawn vertex order (``corners``: the source vertex of each)."""
+    pick: Any = slice(None) if corners is None else corners
+
+    def stacked(name: str) -> np.ndarray:
+        zero = np.zeros_like(rest_positions)
+        return np.stack([d.get(name, zero)[:, :3] for d in deltas]).astype(np.float32)[:, pick]
+
+    has_normals = any("NORMAL" in d for d in deltas) and corners is None
+    return MorphTargets(
+        np.asarray(rest_positions, np.float32)[pick],
+        np.asarray(rest_normals, np.float32),
+        stacked("POSITION"),
+        stacked("NORMAL") if has_normals else None,
+    )
