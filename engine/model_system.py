@@ -29,6 +29,7 @@ import numpy as np
 
 from engine.clock import SceneClock
 from engine.components import (
+    Camera,
     Material,
     Mesh,
     Model,
@@ -40,6 +41,7 @@ from engine.components import (
 )
 from engine.errors import TarnError
 from engine.resources.models import ModelData, ModelMaterial
+from engine.resources.models.data import ModelCamera
 from engine.skinning import SKIN_PROGRAM, palette_key
 from engine.world import World
 
@@ -224,6 +226,8 @@ class ModelSystem(esper.Processor):
                 ]
                 if index in morphs:
                     components.append(morphs[index])
+            if node.camera is not None:
+                components.append(node_camera(data.cameras[node.camera]))
             entity = nodes[index] = world.create_entity(*components)
             parts.append(entity)
             if not alone:
@@ -255,6 +259,12 @@ class ModelSystem(esper.Processor):
             s.model is spawned.model for s in self._spawned.values()
         ):
             watchers.remove(self._changes)
+
+
+def node_camera(camera: ModelCamera) -> Camera:
+    """A file's camera as an engine camera: inactive until chosen, moved by no controller
+    (engine.model_cameras keeps it at its node)."""
+    return Camera(fov=camera.fov, near=camera.near, far=camera.far, active=False, controller="none")
 
 
 def _flips(scale: Any) -> bool:

@@ -186,6 +186,7 @@ def engine_systems(
     from engine.animation import AnimationSystem
     from engine.follow_camera import FollowCameraSystem
     from engine.hierarchy import HierarchySystem
+    from engine.model_cameras import ModelCameraSystem
     from engine.model_system import ModelSystem, SwaySystem
     from engine.morphing import MorphSystem
     from engine.skinning import SkinSystem
@@ -199,6 +200,7 @@ def engine_systems(
         (MorphSystem(world, resources), band_priority("late_update", 0)),
         (FollowCameraSystem(world, resources), band_priority("late_update", LAST)),
         (HierarchySystem(world), band_priority("before_render", LAST)),
+        (ModelCameraSystem(world), band_priority("before_render", LAST + 1)),
     ]
 
 
@@ -208,6 +210,7 @@ def engine_system_classes() -> tuple[type, ...]:
     from engine.camera_controller import FlyCameraController
     from engine.follow_camera import FollowCameraSystem
     from engine.hierarchy import HierarchySystem
+    from engine.model_cameras import ModelCameraSystem
     from engine.model_system import ModelSystem, SwaySystem
     from engine.morphing import MorphSystem
     from engine.skinning import SkinSystem
@@ -221,6 +224,7 @@ def engine_system_classes() -> tuple[type, ...]:
         MorphSystem,
         FollowCameraSystem,
         HierarchySystem,
+        ModelCameraSystem,
     )
 
 

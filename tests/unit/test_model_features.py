@@ -165,13 +165,37 @@ def test_a_scene_naming_an_undecodable_model_says_why_not_that_it_is_missing(
     assert "an existing model file" not in message
 
 
-def test_cameras_in_a_file_are_named_in_the_warnings(root: Path):
-    doc = box_doc()
-    doc["cameras"] = [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}]
-    doc["nodes"].append({"camera": 0})
-    doc["scenes"][0]["nodes"].append(len(doc["nodes"]) - 1)
-    model = load_model(AssetFinder([root]), write(root, doc))
-    assert any("camera" in warning for warning in model.warnings)
+def test_cameras_in_a_file_become_inactive_camera_entities_at_their_nodes(world):
+    import math
+
+    from engine.components import Camera, Model, Transform
+    from engine.hierarchy import HierarchySystem
+    from engine.model_cameras import ModelCameraSystem
+    from engine.model_system import ModelSystem
+    from tests.unit.test_hierarchy import CpuModels
+
+    source = f"{KHRONOS}/Duck/glTF-Binary/Duck.glb"
+    models = CpuModels(CORPUS)
+    spawner = ModelSystem(world, lambda: models)
+    world.create_entity(Camera(position=(0, 0, 10)))  # the scene's own, active
+    world.create_entity(Transform((1.0, 2.0, 3.0)), Model(source))
+    for system in (spawner, HierarchySystem(world), ModelCameraSystem(world)):
+        system.process()
+    cameras = [c for _, c in world.query_component(Camera) if not c.active]
+    assert len(cameras) == 1 and cameras[0].controller == "none"
+    data = (CORPUS / source).read_bytes()
+    doc = json.loads(data[20 : 20 + int.from_bytes(data[12:16], "little")])
+    node = next(n for n in doc["nodes"] if "camera" in n)
+    parent = next(n for n in doc["nodes"] if doc["nodes"].index(node) in n.get("children", []))
+    matrix = np.array(parent["matrix"]).reshape(4, 4).T @ np.array(node["matrix"]).reshape(4, 4).T
+    expected = matrix[:3, 3] + [1.0, 2.0, 3.0]
+    assert np.allclose(cameras[0].position, expected, atol=1e-3)
+    forward = -matrix[:3, 2] / np.linalg.norm(matrix[:3, 2])
+    yaw, pitch = np.radians(cameras[0].yaw), np.radians(cameras[0].pitch)
+    looks = [-np.sin(yaw) * np.cos(pitch), np.sin(pitch), -np.cos(yaw) * np.cos(pitch)]
+    assert np.allclose(looks, forward, atol=1e-4)
+    yfov = doc["cameras"][node["camera"]]["perspective"]["yfov"]
+    assert cameras[0].fov == pytest.approx(math.degrees(yfov))
 
 
 def test_the_meshlab_obj_keeps_its_tab_separated_material_and_texture():

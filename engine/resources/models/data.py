@@ -109,6 +109,17 @@ class ModelNode:
     # of the node's mesh, relative to the node; None: the mesh is drawn once, at the node.
     instances: np.ndarray | None = None
     skin: int | None = None  # the skin its mesh is deformed by (an index into skins)
+    camera: int | None = None  # the camera it carries (an index into cameras)
+
+
+@dataclass
+class ModelCamera:
+    """A camera a file places on a node: vertical field of view in degrees, clip planes."""
+
+    name: str
+    fov: float
+    near: float
+    far: float
 
 
 @dataclass
@@ -177,6 +188,7 @@ class ModelData:
     files: list = field(default_factory=list)  # list[Path]
     animations: list[ModelAnimation] = field(default_factory=list)
     skins: list[ModelSkin] = field(default_factory=list)
+    cameras: list[ModelCamera] = field(default_factory=list)
 
     def animation(self, clip: str) -> ModelAnimation | None:
         """The clip named ``clip`` (or numbered, as text); the first when ``clip`` is empty."""

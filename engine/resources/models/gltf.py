@@ -45,6 +45,7 @@ from engine.resources.models.files import (
     resolve_relative,
 )
 from engine.resources.models.gltf_animation import read_animations
+from engine.resources.models.gltf_cameras import read_cameras
 from engine.resources.models.gltf_compression import (
     DRACO,
     MESHOPT,
@@ -179,16 +180,13 @@ class _Reader:
     # ---- the document ----------------------------------------------------------------
 
     def read(self) -> ModelData:
-        doc = self.doc
         self._extensions()
-        cameras = doc.get("cameras")
-        if isinstance(cameras, list) and cameras:
-            count = len(cameras)
-            self.note(f"{count} camera{'s' * (count > 1)} (the scene's camera draws; not used)")
         self._images()
         self._materials()
         mesh_primitives = self._meshes()
         self._nodes(mesh_primitives)
+        self.model.cameras = read_cameras(self, self._list("cameras"))
+        self._check_cameras()
         self.model.skins = read_skins(self, self._list("skins"), len(self.model.nodes))
         self._check_skins()
         self.model.animations = read_animations(
@@ -619,6 +617,7 @@ class _Reader:
             node.children = list(children)
             node.instances = node_instances(self, item, f"node {index}")
             node.skin = item.get("skin")
+            node.camera = item.get("camera")
             if "weights" in item and "mesh" in item:
                 own = default_weights(self, item, f"node {index}")
                 mesh_item = self._item("meshes", item["mesh"], f"node {index}")
@@ -645,6 +644,13 @@ class _Reader:
         node.position = _floats3(translation)
         node.rotation = geometry.euler_xyz(rotation)
         node.scale = _floats3(scale)
+
+    def _check_cameras(self) -> None:
+        count = len(self.model.cameras)
+        for index, node in enumerate(self.model.nodes):
+            camera = node.camera
+            if camera is not None and (not isinstance(camera, int) or not 0 <= camera < count):
+                raise self.fail(f"node {index} names camera {camera!r}, but the file has {count}")
 
     def _check_skins(self) -> None:
         for index, node in enumerate(self.model.nodes):
