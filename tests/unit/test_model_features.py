@@ -248,3 +248,14 @@ def test_the_corpus_morphs_show_their_default_weights():
     assert np.allclose(top, [0.5, 1.5, 0.0])  # base (0.5, 0.5) + 0.5 (-1, 1) + 0.5 (1, 1)
     both = corpus(f"{KHRONOS}/MorphPrimitivesTest/glTF-Binary/MorphPrimitivesTest.glb")
     assert all(p.mesh.positions[:, 1].max() > 0.05 for p in both.primitives)  # raised
+
+
+def test_a_ktx2_texture_is_named_as_such_and_the_rest_draws(root: Path):
+    doc = box_doc()
+    doc["images"] = [{"uri": "wood.ktx2", "mimeType": "image/ktx2"}]
+    doc["textures"] = [{"extensions": {"KHR_texture_basisu": {"source": 0}}}]
+    doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = {"index": 0}
+    doc["extensionsUsed"] = ["KHR_texture_basisu"]
+    model = load_model(AssetFinder([root]), write(root, doc))
+    assert model.triangle_count() == 12 and not model.materials[0].textures
+    assert any("KTX2" in w and "KHR_texture_basisu" in w for w in model.warnings)
