@@ -42,7 +42,7 @@ from engine.components import (
 from engine.errors import TarnError
 from engine.resources.models import ModelData, ModelMaterial
 from engine.resources.models.data import ModelCamera
-from engine.skinning import SKIN_PROGRAM, palette_key
+from engine.skinning import SKIN_VERTEX, palette_key
 from engine.world import World
 
 if TYPE_CHECKING:
@@ -72,7 +72,7 @@ def model_material(material: ModelMaterial, model: Model, mirrored: bool = False
     """
     matrix = material.texture_matrix
     return Material(
-        program=model.program or DEFAULT_PROGRAM,
+        program=model.program or lit_program(material.features),
         texture_matrix=np.eye(4, dtype=np.float32) if matrix is None else matrix.copy(),
         textures={**material.textures, **model.textures},
         uniforms={**material.uniforms, **model.uniforms},
@@ -84,6 +84,13 @@ def model_material(material: ModelMaterial, model: Model, mirrored: bool = False
         mirrored=mirrored,
         samplers=dict(material.samplers),
     )
+
+
+def lit_program(features: set[str] | frozenset[str], skinned: bool = False) -> str:
+    """The lit variant with just the optional code a model material uses (``lit#A,B``),
+    drawn with the skinned vertex stage (``skinned@lit...``) for a skinned part."""
+    name = DEFAULT_PROGRAM + ("#" + ",".join(sorted(features)) if features else "")
+    return SKIN_VERTEX + "@" + name if skinned else name
 
 
 def model_mesh(source: str, primitive: int) -> Mesh:
@@ -186,12 +193,11 @@ class ModelSystem(esper.Processor):
                 index = part.material
                 source = data.materials[index] if index is not None else ModelMaterial()
                 made = materials[key] = model_material(source, model, mirrored)
-                if part.unlit:
-                    made.uniforms.setdefault("u_unlit", 1)
+                features = source.features | ({"MODEL_UNLIT"} if part.unlit else set())
                 if palette:  # deformed by its joints (engine.skinning)
                     made.textures["u_joints"] = palette
-                    if not model.program:
-                        made.program = SKIN_PROGRAM
+                if not model.program:
+                    made.program = lit_program(features, skinned=bool(palette))
             return made
 
         nodes: dict[int, int] = {}

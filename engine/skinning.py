@@ -27,7 +27,7 @@ if TYPE_CHECKING:
     from engine.model_system import ModelSystem
     from engine.resources.manager import ResourceManager
 
-SKIN_PROGRAM = "skinned@lit"
+SKIN_VERTEX = "skinned"  # shaders/skinned.vert: skinned parts draw skinned@lit...
 
 
 def palette_key(owner: int, node: int) -> str:

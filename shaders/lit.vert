@@ -1,6 +1,10 @@
 #version 330 core
+#ifdef MODEL_UV1
 // The shared instanced surface stage, renamed so the model-material stage can wrap it.
 #define main surface_main
+#endif
 #include "include/surface_instanced.vert.glsl"
+#ifdef MODEL_UV1
 #undef main
 #include "include/model_material.vert.glsl"
+#endif

@@ -82,8 +82,10 @@ class Frame:
         """
         fragment = DEBUG_FRAGMENTS.get(self.debug_view)
         if fragment is not None:
-            vertex = material_program.split("@", 1)[0]  # skinned@lit: keep skinned.vert
-            return f"{vertex}@{fragment}"
+            # skinned@lit#MODEL_UV1: keep skinned.vert and the variant's defines.
+            program, _, defines = material_program.partition("#")
+            vertex = program.split("@", 1)[0]
+            return f"{vertex}@{fragment}" + (f"#{defines}" if defines else "")
         return chosen or material_program
 
     def child(

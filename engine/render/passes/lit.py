@@ -18,8 +18,7 @@ DEFAULT_UNIFORMS: dict[str, Any] = {
     "u_ambient": (0.18, 0.18, 0.2),
     "u_shininess": 32.0,
     "u_specular": 0.25,
-    # Model materials (shaders/include/model_material*.glsl): nothing emitted, UV set 0.
-    "u_emissive": (0.0, 0.0, 0.0),
+    # Model materials' variants (shaders/include/model_material*.glsl): UV set 1 as is.
     "u_texture_matrix1": tuple(np.eye(4, dtype=np.float32).ravel().tolist()),
 }
 
@@ -47,6 +46,5 @@ class LitMeshPass(InstancedMeshPass):
         uniforms = {k: v for k, v in DEFAULT_UNIFORMS.items() if k not in material.uniforms}
         uniforms["u_use_diffuse"] = int("u_diffuse" in material.textures)
         uniforms["u_use_bump"] = int("u_bump" in material.textures)
-        uniforms["u_use_emissive_map"] = int("u_emissive_map" in material.textures)
         uniforms["u_alpha_cutoff"] = float(material.alpha_cutoff)
         return uniforms

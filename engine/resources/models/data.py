@@ -49,8 +49,11 @@ class ModelMaterial:
     double_sided: bool = False
     # Per sampler uniform: wrap and filter (engine.render.samplers specs), from the file.
     samplers: dict[str, str] = field(default_factory=dict)
-    # 4x4 transforms of UV sets 0 and 1 (KHR_texture_transform); None: identity.
+    # 4x4 transform of UV set 0 (KHR_texture_transform; set 1's is u_texture_matrix1).
     texture_matrix: np.ndarray | None = None
+    # The lit shader's optional code this material needs (MODEL_UV1, MODEL_EMISSIVE,
+    # MODEL_EMISSIVE_MAP, MODEL_UNLIT): its program is the variant with just those.
+    features: set[str] = field(default_factory=set)
 
 
 @dataclass

@@ -94,8 +94,9 @@ def read_material(reader: Reader, item: Any, index: int) -> ModelMaterial:
     uses = _textures(reader, item, pbr, where)
     _apply_textures(reader, material, uses)
     _emission(reader, material, item, extensions, where)
-    if "KHR_materials_unlit" in extensions:
-        material.uniforms["u_unlit"] = 1
+    unlit = "KHR_materials_unlit" in extensions
+    if unlit:
+        material.features.add("MODEL_UNLIT")
     for unused in ("occlusionTexture",):
         if unused in item:
             reader.note(f"{unused}s (the lit pass has no ambient occlusion)")
@@ -103,7 +104,7 @@ def read_material(reader: Reader, item: Any, index: int) -> ModelMaterial:
         reader.note("metallicRoughnessTextures (the lit pass is Blinn-Phong)")
     metallic = _number(reader, pbr.get("metallicFactor", 1.0), where)
     rough = _number(reader, pbr.get("roughnessFactor", 1.0), where)
-    if "u_unlit" not in material.uniforms:
+    if not unlit:
         material.uniforms.update(blinn_phong(metallic, rough))
     _alpha(reader, material, item, where)
     material.double_sided = bool(item.get("doubleSided", False))
@@ -134,6 +135,7 @@ def _apply_textures(reader: Reader, material: ModelMaterial, uses: dict[str, Tex
         material.samplers[sampler] = use.sampler
         if use.texcoord:
             material.uniforms[f"{sampler}_uv"] = use.texcoord
+            material.features.add("MODEL_UV1")
         if use.texcoord not in transforms:
             transforms[use.texcoord] = use.transform
         elif not _same(transforms[use.texcoord], use.transform):
@@ -163,15 +165,16 @@ def _emission(
     strength = extensions.get("KHR_materials_emissive_strength")
     if isinstance(strength, dict):
         factor = factor * _number(reader, strength.get("emissiveStrength", 1.0), where)
-    has_map = "u_emissive_map" in material.textures
     if not factor.any():
         material.textures.pop("u_emissive_map", None)  # black times anything is black
         material.samplers.pop("u_emissive_map", None)
+        material.uniforms.pop("u_emissive_map_uv", None)
         return
     encoded = geometry.linear_to_srgb(np.clip(factor, 0.0, 1.0))
     material.uniforms["u_emissive"] = tuple(float(c) for c in encoded)
-    if not has_map:
-        material.uniforms.pop("u_emissive_map_uv", None)
+    material.features.add("MODEL_EMISSIVE")
+    if "u_emissive_map" in material.textures:
+        material.features.add("MODEL_EMISSIVE_MAP")
 
 
 def _alpha(reader: Reader, material: ModelMaterial, item: dict[str, Any], where: str) -> None:
