@@ -24,6 +24,7 @@ from engine.fields import (
     Params,
     Program,
     Range,
+    SamplerMap,
     Settings,
     Text,
     Uniforms,
@@ -219,7 +220,11 @@ class Material(Watched):
     multiplies the base colour (glTF's base-colour factor) and may differ between
     entities that are still drawn as one instanced batch; everything else is shared by a
     batch. ``double_sided`` False culls back faces; ``alpha_cutoff`` above 0 cuts out
-    what is more transparent (glTF's alpha mode "mask").
+    what is more transparent (glTF's alpha mode "mask"). ``mirrored`` says the mesh is
+    drawn under a mirroring transform (a negative scale in a model file): its triangles
+    wind the other way, so culling removes the other side (glTF: flip, keep culling).
+    ``samplers`` chooses wrap and filter modes per sampler uniform (a model file's
+    samplers), without changing the shared texture.
     """
 
     program: Annotated[str, Program()]
@@ -236,6 +241,12 @@ class Material(Watched):
     alpha_cutoff: Annotated[
         float, Range(0.0, 1.0), Doc("above 0, cut out what is more transparent than this")
     ] = 0.0
+    mirrored: Annotated[
+        bool, Doc("drawn under a mirroring transform: cull the other side's faces")
+    ] = False
+    samplers: Annotated[
+        dict[str, str], SamplerMap(), Doc("wrap and filter per sampler, e.g. 'clamp mirror'")
+    ] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.colour = _floats4(self.colour)
@@ -521,6 +532,34 @@ class Sway:
     heave: Annotated[float, Range(-1e6, 1e6), Doc("units up and down, twice as often")] = 0.3
     period: Annotated[float, Range(above=0.0), Doc("seconds per rocking cycle")] = 5.0
     phase: Annotated[float, Range(-1e6, 1e6), Doc("seconds added to the scene time")] = 0.0
+
+
+@dataclass(eq=False)
+class MorphWeights:
+    """A model part's morph target weights as animated (runtime only, never saved).
+
+    The animation system writes ``weights`` in place; the morph system reshapes the part's
+    own copy of its mesh when they change.
+    """
+
+    weights: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.float32))
+
+
+@dataclass
+class Animation:
+    """Play one of the entity's model's animation clips, as a pure function of scene time.
+
+    ``clip`` names it (by name, or by number as text; empty: the file's first); the clip
+    is at ``time + speed * scene time``, wrapped when ``loop``, else held at its ends. The
+    model's node entities are posed; the entity's own transform is never changed.
+    """
+
+    scene_requires: ClassVar[tuple[str, ...]] = ("transform", "model")
+
+    clip: Annotated[str, Doc("the clip's name or number; empty plays the first")] = ""
+    speed: Annotated[float, Range(-1e3, 1e3), Doc("clip seconds per scene second")] = 1.0
+    loop: Annotated[bool, Doc("wrap at the end; false holds the last pose")] = True
+    time: Annotated[float, Range(-1e6, 1e6), Doc("clip seconds at scene time 0")] = 0.0
 
 
 @dataclass(eq=False)

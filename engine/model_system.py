@@ -21,21 +21,35 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 from typing import TYPE_CHECKING, Any
 
 import esper
 import numpy as np
 
 from engine.clock import SceneClock
-from engine.components import Material, Mesh, Model, ModelPart, ModelRoot, Sway, Transform
+from engine.components import (
+    Camera,
+    Material,
+    Mesh,
+    Model,
+    ModelPart,
+    ModelRoot,
+    MorphWeights,
+    Sway,
+    Transform,
+)
 from engine.errors import TarnError
 from engine.resources.models import ModelData, ModelMaterial
+from engine.resources.models.data import ModelCamera
+from engine.skinning import SKIN_VERTEX, palette_key
 from engine.world import World
 
 if TYPE_CHECKING:
     from engine.resources.manager import ResourceManager
 
 DEFAULT_PROGRAM = "lit"
+MORPH_PARTS = 1 << 20  # a part's own mesh key: owner * MORPH_PARTS + node
 RETRY_SECONDS = 1.0  # a model that failed to load is tried again at most this often
 
 
@@ -45,24 +59,38 @@ class _Spawned:
     key: tuple[Any, ...]
     generation: int
     parts: list[int] = field(default_factory=list)
+    nodes: dict[int, int] = field(default_factory=dict)  # node index -> its entity
+    morphs: dict[int, MorphWeights] = field(default_factory=dict)  # animated weights
 
 
 def model_material(material: ModelMaterial, model: Model, mirrored: bool = False) -> Material:
     """The lit material for one of a file's materials, with the entity's overrides on top.
 
-    A part under a mirroring transform (a negative scale in the file) is drawn double
-    sided: its triangles wind the other way, and culling would remove its front.
+    A part under a mirroring transform (a negative scale in the file) keeps its culling
+    with the winding turned round (``mirrored``), as glTF asks: drawing it double-sided
+    would show the faces the file meant hidden.
     """
+    matrix = material.texture_matrix
     return Material(
-        program=model.program or DEFAULT_PROGRAM,
+        program=model.program or lit_program(material.features),
+        texture_matrix=np.eye(4, dtype=np.float32) if matrix is None else matrix.copy(),
         textures={**material.textures, **model.textures},
         uniforms={**material.uniforms, **model.uniforms},
         blend=material.blend,
         depth_write=not material.blend,
         colour=material.colour,  # Material makes each a float
-        double_sided=material.double_sided or mirrored,
+        double_sided=material.double_sided,
         alpha_cutoff=material.alpha_cutoff,
+        mirrored=mirrored,
+        samplers=dict(material.samplers),
     )
+
+
+def lit_program(features: set[str] | frozenset[str], skinned: bool = False) -> str:
+    """The lit variant with just the optional code a model material uses (``lit#A,B``),
+    drawn with the skinned vertex stage (``skinned@lit...``) for a skinned part."""
+    name = DEFAULT_PROGRAM + ("#" + ",".join(sorted(features)) if features else "")
+    return SKIN_VERTEX + "@" + name if skinned else name
 
 
 def model_mesh(source: str, primitive: int) -> Mesh:
@@ -86,6 +114,17 @@ class ModelSystem(esper.Processor):
         """The entities made for ``owner``'s model, pivot first (empty if none)."""
         spawned = self._spawned.get(owner)
         return list(spawned.parts) if spawned is not None else []
+
+    def node_entities(self, owner: int) -> dict[int, int]:
+        """Node index -> the entity made for it, for ``owner``'s model (empty if none)."""
+        spawned = self._spawned.get(owner)
+        return spawned.nodes if spawned is not None else {}
+
+    def morph_weights(self, owner: int) -> dict[int, MorphWeights]:
+        """Node index -> the weights its parts are reshaped by, for nodes whose file
+        animates them (empty if none)."""
+        spawned = self._spawned.get(owner)
+        return spawned.morphs if spawned is not None else {}
 
     def process(self, *args: Any) -> None:
         world = self.world
@@ -143,46 +182,75 @@ class ModelSystem(esper.Processor):
         world = self.world
         root = world.create_entity(Transform(), ModelRoot(owner))
         parts = [root]
-        materials: dict[tuple[int | None, bool], Material] = {}
+        materials: dict[tuple[int | None, bool, bool, str], Material] = {}
 
-        def material_for(index: int | None, mirrored: bool) -> Material:
-            made = materials.get((index, mirrored))
+        def material_for(primitive: int, mirrored: bool, palette: str = "") -> Material:
+            part = data.primitives[primitive]
+            palette = palette if part.mesh.joints is not None else ""
+            key = (part.material, mirrored, part.unlit, palette)
+            made = materials.get(key)
             if made is None:
+                index = part.material
                 source = data.materials[index] if index is not None else ModelMaterial()
-                made = materials[(index, mirrored)] = model_material(source, model, mirrored)
+                made = materials[key] = model_material(source, model, mirrored)
+                features = source.features | ({"MODEL_UNLIT"} if part.unlit else set())
+                if palette:  # deformed by its joints (engine.skinning)
+                    made.textures["u_joints"] = palette
+                if not model.program:
+                    made.program = lit_program(features, skinned=bool(palette))
             return made
+
+        nodes: dict[int, int] = {}
+        morphs: dict[int, MorphWeights] = {}
+        animated = {c.node for a in data.animations for c in a.channels if c.path == "weights"}
+
+        def mesh_for(node: int, primitive: int) -> Mesh:
+            mesh = model_mesh(model.source, primitive)
+            if node in animated and data.primitives[primitive].morph is not None:
+                # Its own copy of the geometry, reshaped as its weights animate.
+                mesh.params["part"] = float(owner * MORPH_PARTS + node)
+            return mesh
 
         stack = [(index, root, False) for index in reversed(data.roots)]
         while stack:
             index, parent, mirrored = stack.pop()
             node = data.nodes[index]
-            flips = sum(1 for s in node.scale if s < 0) % 2 == 1
-            mirrored = mirrored != flips
+            mirrored = mirrored != _flips(node.scale)
             components: list[Any] = [
                 Transform(np.array(node.position), np.array(node.rotation), np.array(node.scale)),
                 ModelPart(owner, parent, index),
             ]
             primitives = node.primitives
-            if len(primitives) == 1:
-                primitive = data.primitives[primitives[0]]
+            palette = palette_key(owner, index) if node.skin is not None else ""
+            alone = len(primitives) == 1 and node.instances is None
+            if index in animated and any(data.primitives[p].morph for p in primitives):
+                morphs[index] = MorphWeights()
+            if alone:
                 components += [
-                    model_mesh(model.source, primitives[0]),
-                    material_for(primitive.material, mirrored),
+                    mesh_for(index, primitives[0]),
+                    material_for(primitives[0], mirrored, palette),
                 ]
-            entity = world.create_entity(*components)
+                if index in morphs:
+                    components.append(morphs[index])
+            if node.camera is not None:
+                components.append(node_camera(data.cameras[node.camera]))
+            entity = nodes[index] = world.create_entity(*components)
             parts.append(entity)
-            if len(primitives) > 1:
-                for p in primitives:
-                    parts.append(
-                        world.create_entity(
-                            Transform(),
+            if not alone:
+                # Several primitives, or instances: an entity each, hanging from the node.
+                for place, flipped in _placements(node.instances, mirrored):
+                    for p in primitives:
+                        made = [
+                            place(),
                             ModelPart(owner, entity, index),
-                            model_mesh(model.source, p),
-                            material_for(data.primitives[p].material, mirrored),
-                        )
-                    )
+                            mesh_for(index, p),
+                            material_for(p, flipped, palette),
+                        ]
+                        if index in morphs:
+                            made.append(morphs[index])
+                        parts.append(world.create_entity(*made))
             stack.extend((child, entity, mirrored) for child in reversed(node.children))
-        self._spawned[owner] = _Spawned(model, key, generation, parts)
+        self._spawned[owner] = _Spawned(model, key, generation, parts, nodes, morphs)
         watchers = model.__dict__.setdefault("_watchers", [])
         if self._changes not in watchers:
             watchers.append(self._changes)
@@ -197,6 +265,33 @@ class ModelSystem(esper.Processor):
             s.model is spawned.model for s in self._spawned.values()
         ):
             watchers.remove(self._changes)
+
+
+def node_camera(camera: ModelCamera) -> Camera:
+    """A file's camera as an engine camera: inactive until chosen, moved by no controller
+    (engine.model_cameras keeps it at its node)."""
+    return Camera(fov=camera.fov, near=camera.near, far=camera.far, active=False, controller="none")
+
+
+def _flips(scale: Any) -> bool:
+    """Whether a scale mirrors (an odd number of negative factors)."""
+    return sum(1 for s in scale if s < 0) % 2 == 1
+
+
+def _placements(
+    instances: np.ndarray | None, mirrored: bool
+) -> list[tuple[Callable[[], Transform], bool]]:
+    """Where a node's primitives go: at the node, or at each of its instances.
+
+    Each is a Transform factory (a new Transform per entity) and whether it mirrors.
+    """
+    if instances is None:
+        return [(Transform, mirrored)]
+    return [(partial(_instance_transform, row), mirrored != _flips(row[6:])) for row in instances]
+
+
+def _instance_transform(row: np.ndarray) -> Transform:
+    return Transform(row[:3].copy(), row[3:6].copy(), row[6:].copy())
 
 
 def _signature(model: Model) -> tuple[Any, ...]:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import logging
 from typing import Any
 
+import numpy as np
+
 from engine.components import Material, Mesh, Transform
 from engine.render.instancing import InstancedMeshPass
 from engine.render.pass_base import Phase
@@ -16,6 +18,8 @@ DEFAULT_UNIFORMS: dict[str, Any] = {
     "u_ambient": (0.18, 0.18, 0.2),
     "u_shininess": 32.0,
     "u_specular": 0.25,
+    # Model materials' variants (shaders/include/model_material*.glsl): UV set 1 as is.
+    "u_texture_matrix1": tuple(np.eye(4, dtype=np.float32).ravel().tolist()),
 }
 
 
