@@ -236,6 +236,10 @@ class Material(Watched):
     alpha_cutoff: Annotated[
         float, Range(0.0, 1.0), Doc("above 0, cut out what is more transparent than this")
     ] = 0.0
+    cast_shadows: Annotated[bool, Doc("false: the sun's shadow maps leave it out")] = True
+    receive_shadows: Annotated[bool, Doc("false: the sun lights it as if nothing were in the way")] = (
+        True
+    )
 
     def __post_init__(self) -> None:
         self.colour = _floats4(self.colour)
@@ -318,6 +322,52 @@ class Light:
 
     def __setattr__(self, name: str, value: Any) -> None:
         if name == "position":  # (x, y, z) or a list: stored as the array the lights pack
+            value = _vec3(value)
+        object.__setattr__(self, name, value)
+
+
+def _sun_direction() -> Any:
+    return _vec3((-0.5, -0.8, -0.35))
+
+
+@dataclass
+class Sun:
+    """A directional light (the sun) with cascaded shadow maps.
+
+    ``direction`` is the way the light travels (down, for a sun above). The view from the
+    camera up to ``shadow_distance`` is cut into ``cascades`` slices by the practical split
+    scheme (``split_lambda`` 0: even slices, 1: logarithmic); each slice gets a square map
+    of ``shadow_resolution`` texels (engine/render/shadow_maths.py). Biases are in texels
+    of the cascade a point falls in, so one setting suits every cascade.
+    """
+
+    direction: Vec3 = field(default_factory=_sun_direction)
+    colour: Colour3 = (1.0, 0.96, 0.88)
+    intensity: Annotated[float, Range(0.0, 1000.0), Doc("multiplies the colour")] = 1.0
+    shadows: Annotated[bool, Doc("false: the sun lights everything, nothing casts")] = True
+    shadow_resolution: Annotated[int, Range(16, 4096), Doc("texels a side of each cascade")] = (
+        1024
+    )
+    cascades: Annotated[int, Range(1, 4), Doc("slices of the view, each with its own map")] = 3
+    shadow_distance: Annotated[
+        float, Range(above=0.0), Doc("how far from the camera shadows reach (capped at far)")
+    ] = 400.0
+    split_lambda: Annotated[
+        float, Range(0.0, 1.0), Doc("0: even slices, 1: logarithmic; between: a mix")
+    ] = 0.75
+    cascade_blend: Annotated[
+        float, Range(0.0, 0.5), Doc("the share of each slice blended into the next")
+    ] = 0.15
+    depth_bias: Annotated[float, Range(0.0, 100.0), Doc("texels of constant depth bias")] = 0.6
+    slope_bias: Annotated[
+        float, Range(0.0, 100.0), Doc("texels of depth bias per unit of slope to the light")
+    ] = 1.0
+    normal_bias: Annotated[
+        float, Range(0.0, 100.0), Doc("texels the look-up moves out along the surface normal")
+    ] = 1.0
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name == "direction":  # (x, y, z) or a list: stored as the array the maths reads
             value = _vec3(value)
         object.__setattr__(self, name, value)
 

@@ -4,6 +4,7 @@
 // the tutorial's falloff and Blinn-Phong specular. Alpha below u_alpha_cutoff is cut
 // out (glTF's "mask"); blending is the draw's render state, not the shader's business.
 #include "include/lighting.glsl"
+#include "include/sun.glsl"
 
 uniform sampler2D u_diffuse;
 uniform sampler2D u_bump;
@@ -38,5 +39,9 @@ void main() {
     }
     vec3 lit = albedo.rgb * u_ambient
              + point_lights(albedo.rgb, n, v_world_pos, max(u_shininess, 1.0), u_specular);
+#ifdef SUN
+    vec3 face_n = normalize(gl_FrontFacing != (v_handedness > 0.0) ? -v_normal : v_normal);
+    lit += sun_light(albedo.rgb, n, face_n, v_world_pos, max(u_shininess, 1.0), u_specular);
+#endif
     f_colour = vec4(lit, albedo.a);
 }

@@ -1,6 +1,7 @@
 #version 330 core
 // Per-pixel lit, bump-mapped terrain.
 #include "include/lighting.glsl"
+#include "include/sun.glsl"
 
 uniform sampler2D u_diffuse;
 uniform sampler2D u_bump;
@@ -21,5 +22,8 @@ void main() {
     vec3 n = bumped_normal(u_bump, v_texcoord, v_normal, v_tangent, v_bitangent);
     vec3 lit = albedo.rgb * u_ambient
              + point_lights(albedo.rgb, n, v_world_pos, u_shininess, u_specular);
+#ifdef SUN
+    lit += sun_light(albedo.rgb, n, normalize(v_normal), v_world_pos, u_shininess, u_specular);
+#endif
     f_colour = vec4(lit, albedo.a);
 }

@@ -3,6 +3,7 @@
 // reflect() or the scene mirrored in its plane (include/water_features.glsl).
 // The water's own normal map ruffles the reflection (the tutorial's Further Work 1).
 #include "include/lighting.glsl"
+#include "include/sun.glsl"
 #include "include/water_features.glsl"
 
 uniform sampler2D u_diffuse;
@@ -31,5 +32,8 @@ void main() {
     vec3 reflection = reflected_colour(cube, ripple_normal(u_bump, v_texcoord, u_bumpiness).xy);
     vec3 lit = albedo.rgb * u_ambient
              + point_lights(albedo.rgb, n, v_world_pos, u_shininess, u_specular);
+#ifdef SUN
+    lit += sun_light(albedo.rgb, n, flat_n, v_world_pos, u_shininess, u_specular);
+#endif
     f_colour = water_colour(lit, albedo.a, reflection, u_camera_pos - v_world_pos, n);
 }

@@ -24,6 +24,9 @@ MAX_LIGHTS = 256
 LIGHTS_BLOCK = "Lights"
 LIGHTS_BINDING = 0
 LIGHT_BLOCK_BYTES = 3 * 16 * MAX_LIGHTS + 16
+# The sun's shadow atlas: below the water's reflection (14) and depth (15) units, above
+# any material's own textures.
+SHADOW_UNIT = 13
 
 
 _DTYPES: dict[str, type[np.generic]] = {
@@ -216,6 +219,8 @@ def apply_frame_lights(
     that includes ``include/lights.glsl`` reads that buffer. ``into`` is accepted for the
     callers' symmetry: nothing is left to write at draw time.
     """
+    if frame.sun is not None:
+        apply_sun(program, frame, into)
     block = program.get(LIGHTS_BLOCK, None)
     if block is None:
         return
@@ -230,6 +235,39 @@ def apply_frame_lights(
         frame.__dict__["_lights_bound"] = frame.resources
     if block.binding != LIGHTS_BINDING:
         block.binding = LIGHTS_BINDING
+
+
+def apply_sun(program: moderngl.Program, frame: Frame, into: DrawCall | None = None) -> None:
+    """The sun's uniforms (``include/sun.glsl``) and, when its maps were drawn for this
+    frame, the shadow atlas on ``SHADOW_UNIT`` with the cascades' matrices and settings.
+
+    Everything is packed once per frame (by the shadow pass for the maps); a program
+    compiled without ``SUN`` has none of these uniforms and writes nothing.
+    """
+    packed = frame.__dict__.get("_packed_sun")
+    if packed is None:
+        sun = frame.sun
+        assert sun is not None
+        direction = -np.asarray(sun.direction, dtype=np.float64)
+        direction /= max(float(np.linalg.norm(direction)), 1e-12)
+        colour = np.asarray(sun.colour, dtype=np.float64)[:3] * float(sun.intensity)
+        packed = {
+            "u_sun_direction": direction.astype(np.float32).tobytes(),
+            "u_sun_colour": colour.astype(np.float32).tobytes(),
+        }
+        maps = frame.sun_shadows
+        if maps is not None:
+            packed.update(maps.uniforms)
+        frame.__dict__["_packed_sun"] = packed
+    for name, data in packed.items():
+        write_packed(program, name, data, into)
+    maps = frame.sun_shadows
+    if maps is not None and _uniform(program, "u_shadow_map") is not None:
+        set_uniform(program, "u_shadow_map", SHADOW_UNIT, into)
+        if into is None:
+            maps.atlas.use(SHADOW_UNIT)
+        else:
+            into.textures.append((maps.atlas, SHADOW_UNIT))
 
 
 def light_block(lights: list[Light], eye: Any = None, world: Any = None) -> bytes:
@@ -295,6 +333,7 @@ def apply_material(
     for name, value in material.uniforms.items():
         set_uniform(program, name, value, into)
     set_uniform(program, "u_texture_matrix", material.texture_matrix, into)
+    set_uniform(program, "u_shadows_off", int(not material.receive_shadows), into)
     if frame.debug_view != "lit":  # what the debug fragment stages need to know
         set_uniform(program, "u_bump_bound", int("u_bump" in material.textures), into)
         set_uniform(program, "u_debug_far", float(_far_plane(frame.projection)), into)
@@ -315,13 +354,15 @@ def prepare_draw(
     lights: list[Light],
     uniforms: dict[str, Any] | None = None,
     program_name: str | None = None,
+    sun: bool = False,
 ) -> DrawCall:
     """Work out one mesh entity's draw (the common body of the lit passes), GL calls aside.
 
-    ``program_name`` draws with another program than the material's (a variant of it).
+    ``program_name`` draws with another program than the material's (a variant of it);
+    ``sun`` says the program knows the sun (see Frame.shading_program).
     """
     resources = frame.resources
-    program_name = frame.shading_program(material.program, program_name)
+    program_name = frame.shading_program(material.program, program_name, sun=sun)
     program = resources.program(program_name)
     call = DrawCall(program=program, state=material_state(material))
     apply_frame(program, frame, call)

@@ -7,7 +7,9 @@ stage from ``shaders/debug/`` (the program ``lit@debug/normals``: ``lit.vert`` w
 ``debug/normals.frag``). Every surface vertex stage writes the same varyings
 (``include/surface_io.vert.glsl``), so one debug fragment serves them all, built-in or
 plugin. The wireframe view draws scene geometry as lines; the light-radii view draws
-each light's reach as circles over the lit picture (``LightRadiiPass``).
+each light's reach as circles over the lit picture (``LightRadiiPass``); the shadow-cascades
+view tints each surface by the sun's cascade it falls in (red, green, blue, yellow, blended
+where two meet) and darkens what is in shadow.
 """
 
 from __future__ import annotations
@@ -16,7 +18,15 @@ from collections.abc import Mapping
 from types import MappingProxyType
 
 # In the order F4 cycles through them.
-DEBUG_VIEWS: tuple[str, ...] = ("lit", "wireframe", "normals", "depth", "uv", "light_radii")
+DEBUG_VIEWS: tuple[str, ...] = (
+    "lit",
+    "wireframe",
+    "normals",
+    "depth",
+    "uv",
+    "light_radii",
+    "shadow_cascades",
+)
 
 # The fragment stage each view draws mesh passes with (views not listed keep the shading).
 DEBUG_FRAGMENTS: Mapping[str, str] = MappingProxyType(
@@ -25,8 +35,12 @@ DEBUG_FRAGMENTS: Mapping[str, str] = MappingProxyType(
         "normals": "debug/normals",
         "depth": "debug/depth",
         "uv": "debug/uv",
+        "shadow_cascades": "debug/shadow_cascades",
     }
 )
+
+# Views whose fragment stage reads the sun's shadow maps (compiled with the sun's defines).
+SUN_DEBUG_VIEWS: frozenset[str] = frozenset({"shadow_cascades"})
 
 # Views in which the sky is not drawn: a plain background reads better behind them.
 NO_SKY: frozenset[str] = frozenset(DEBUG_FRAGMENTS)

@@ -9,9 +9,9 @@ from typing import Any
 import moderngl
 import numpy as np
 
-from engine.components import Camera, Light
+from engine.components import Camera, Light, Sun
 from engine.errors import TarnError
-from engine.render.debug_views import DEBUG_FRAGMENTS
+from engine.render.debug_views import DEBUG_FRAGMENTS, SUN_DEBUG_VIEWS
 from engine.render.state import RenderState, StateTracker
 from engine.resources.manager import ResourceManager
 from engine.world import World
@@ -59,6 +59,17 @@ class Frame:
     exclude: frozenset[int] = frozenset()
     draw_view: Callable[..., None] | None = None  # set by the pipeline drawing this frame
     debug_view: str = "lit"  # engine.render.debug_views.DEBUG_VIEWS
+    # The scene's sun (None: no sun, and no sun code in any program) and the shadow maps
+    # the sun_shadows pass drew for this frame (None: the sun lights without shadows).
+    # Other views made by child() share both, so reflections show the same shadows.
+    sun: Sun | None = None
+    sun_shadows: Any = None  # engine.render.passes.sun_shadows.SunShadowMaps
+    # A shadow map's view: mesh passes draw depth only (shading_program) and terrain picks
+    # its level of detail as ``lod_view`` (eye, pixel scale) says, the player's view's, so
+    # the surface casting a shadow is the one receiving it.
+    shadow_caster: bool = False
+    lod_view: tuple[np.ndarray, float] | None = None
+    viewport_origin: tuple[int, int] = (0, 0)  # where the view sits in its target (an atlas)
 
     @property
     def aspect(self) -> float:
@@ -73,17 +84,34 @@ class Frame:
             state = state.but(wireframe=True, cull=None)  # scene geometry, not overlays
         tracker.apply(state)
 
-    def shading_program(self, material_program: str, chosen: str | None = None) -> str:
+    def shading_program(
+        self, material_program: str, chosen: str | None = None, sun: bool = False
+    ) -> str:
         """The program to draw a material whose program is ``material_program`` with.
 
         ``chosen`` is what the pass would pick (a one-light variant, say). In a debug view
         the material's own vertex stage is kept and the view's fragment stage swapped in,
-        so every mesh pass shows the view the same way.
+        so every mesh pass shows the view the same way; a shadow map's view swaps in the
+        depth-only ``shadow_caster`` stage the same way. ``sun`` says the program knows
+        the sun (``include/sun.glsl``): with a sun in the scene it is compiled with
+        ``SUN`` (and ``SUN_SHADOWS`` when its maps were drawn for this frame).
         """
+        if self.shadow_caster:
+            return f"{material_program.partition('#')[0]}@{SHADOW_CASTER_FRAGMENT}"
         fragment = DEBUG_FRAGMENTS.get(self.debug_view)
         if fragment is not None:
-            return f"{material_program}@{fragment}"
-        return chosen or material_program
+            name = f"{material_program}@{fragment}"
+            if sun and self.debug_view in SUN_DEBUG_VIEWS and self.sun is not None:
+                return with_defines(name, self.sun_defines())
+            return name
+        name = chosen or material_program
+        if sun and self.sun is not None:
+            return with_defines(name, self.sun_defines())
+        return name
+
+    def sun_defines(self) -> str:
+        """The defines of ``include/sun.glsl`` this frame's sun needs."""
+        return "SUN,SUN_SHADOWS" if self.sun_shadows is not None else "SUN"
 
     def child(
         self,
@@ -132,6 +160,23 @@ class Frame:
         return cached
 
 
+SHADOW_CASTER_FRAGMENT = "shadow_caster"  # shaders/shadow_caster.frag: depth only
+
+
+def with_defines(program: str, defines: str) -> str:
+    """``program`` with more ``#define``s: ``water#WATER_FRESNEL`` + ``SUN`` ->
+    ``water#WATER_FRESNEL,SUN`` (see ResourceManager.program)."""
+    base, _, existing = program.partition("#")
+    return f"{base}#{existing},{defines}" if existing else f"{base}#{defines}"
+
+
+def scene_sun(world: World) -> Sun | None:
+    """The scene's sun: the first Sun entity (a scene has one), or None."""
+    for _, sun in world.query_component(Sun):
+        return sun
+    return None
+
+
 def active_camera(world: World) -> Camera:
     """The first camera marked active; a scene without one is an error."""
     for _, camera in world.query_component(Camera):
@@ -161,4 +206,5 @@ def build_frame(
         viewport=viewport,
         target=target,
         lights=[light for _, light in world.query_component(Light)],
+        sun=scene_sun(world),
     )

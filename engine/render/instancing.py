@@ -179,6 +179,8 @@ def material_signature(material: Material) -> tuple[Any, ...]:
             np.asarray(material.texture_matrix, dtype=np.float32).tobytes(),
             material.double_sided,
             float(material.alpha_cutoff),
+            bool(material.cast_shadows),
+            bool(material.receive_shadows),
         )
         material.__dict__["_key"] = cached
     return cached
@@ -203,6 +205,8 @@ def copy_material(material: Material) -> Material:
         colour=material.colour,
         double_sided=material.double_sided,
         alpha_cutoff=material.alpha_cutoff,
+        cast_shadows=material.cast_shadows,
+        receive_shadows=material.receive_shadows,
     )
 
 
@@ -257,6 +261,9 @@ class InstancedMeshPass(PreparedPass):
 
     query: ClassVar[tuple[type, ...]] = (Transform, Mesh, Material)
     marker: ClassVar[type[PassMarker] | None] = None
+    # True: the pass's programs include include/sun.glsl and get the sun's defines
+    # (Frame.shading_program); a plugin pass opts in the same way.
+    receives_sun: ClassVar[bool] = False
 
     def __init__(self) -> None:
         super().__init__()
@@ -596,7 +603,7 @@ class InstancedMeshPass(PreparedPass):
         self, frame: Frame, view: _View, batch: Batch, base: int, count: int, depth: float
     ) -> DrawCall:
         resources = frame.resources
-        program_name = frame.shading_program(batch.program)
+        program_name = frame.shading_program(batch.program, sun=self.receives_sun)
         program = resources.program(program_name)
         call = DrawCall(program=program, state=batch.state, depth=depth, instances=count)
         call.phase = batch.phase

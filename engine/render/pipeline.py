@@ -306,7 +306,7 @@ class Pipeline:
     def _draw_view(self, view: Frame, phases: frozenset[Phase]) -> None:
         """Draw another view of the scene: the scene's passes of ``phases`` only."""
         view.target.use()
-        view.target.viewport = (0, 0, *view.viewport)
+        view.target.viewport = (*view.viewport_origin, *view.viewport)
         self.render(
             view,
             include=lambda p: not is_overlay(p) and p.phase is not Phase.OFFSCREEN,

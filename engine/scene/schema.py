@@ -27,6 +27,7 @@ from engine.components import (
     Camera,
     Follow,
     Light,
+    Sun,
     Material,
     Mesh,
     Model,
@@ -437,6 +438,12 @@ def _check_camera(values: dict[str, Any]) -> None:
         )
 
 
+def _check_sun(values: dict[str, Any]) -> None:
+    direction = np.asarray(values["direction"], dtype=np.float64)
+    if not np.all(np.isfinite(direction)) or float(np.linalg.norm(direction)) < 1e-6:
+        raise Invalid("a direction that is not zero", values["direction"], subpath=("direction",))
+
+
 COMPONENT_SPECS: tuple[ComponentSpec, ...] = (
     component_spec(
         "transform",
@@ -466,6 +473,12 @@ COMPONENT_SPECS: tuple[ComponentSpec, ...] = (
         doc='a camera rig trailing an entity: follow = { target = "player" }',
     ),
     component_spec("light", Light, doc="a point light"),
+    component_spec(
+        "sun",
+        Sun,
+        check=_check_sun,
+        doc="a directional light with cascaded shadow maps (one per scene)",
+    ),
     component_spec("skybox", Skybox, doc="the background sky, a cube-map folder"),
     component_spec("terrain", Terrain, doc="drawn by the lit terrain pass"),
     component_spec(

@@ -36,6 +36,7 @@ class LitMeshPass(InstancedMeshPass):
     query = (Transform, Mesh, Material)
     marker = None
     programs = ("lit",)
+    receives_sun = True
 
     def batch_uniforms(self, components: tuple[Any, ...]) -> dict[str, Any]:
         material: Material = components[2]

@@ -64,8 +64,12 @@ class LitTerrainPass(PreparedPass):
         calls: list[DrawCall] = []
         seen: set[int] = set()
         for entity, (transform, mesh, material, terrain) in frame.world.query(*self.query):
+            if entity in frame.exclude:  # not in this view (a shadow map's non-caster)
+                continue
             if mesh.kind != "heightmap":
-                calls.append(prepare_draw(frame, transform, mesh, material, frame.lights))
+                calls.append(
+                    prepare_draw(frame, transform, mesh, material, frame.lights, sun=True)
+                )
                 continue
             seen.add(entity)
             chunked = frame.resources.terrain(mesh)
@@ -92,8 +96,12 @@ class LitTerrainPass(PreparedPass):
         indices without indirect draws), reused while camera, transform and knob stay."""
         model = transform.matrix()
         mvp = frame.view_projection() @ model
-        scale = pixel_scale(frame.projection, frame.viewport[1])
-        eye = np.linalg.solve(model, np.append(frame.camera_position, 1.0))[:3]
+        if frame.lod_view is not None:  # a shadow map: the levels the player's view shows
+            lod_eye, scale = frame.lod_view
+        else:
+            lod_eye = frame.camera_position
+            scale = pixel_scale(frame.projection, frame.viewport[1])
+        eye = np.linalg.solve(model, np.append(lod_eye, 1.0))[:3]
         key = b"".join(
             (
                 np.asarray(mvp, np.float64).tobytes(),
@@ -122,8 +130,10 @@ class LitTerrainPass(PreparedPass):
         payload: bytes,
     ) -> ChunkDraw:
         resources = frame.resources
-        variant = self._variants.program_name(resources, material.program, len(frame.lights))
-        name = frame.shading_program(material.program, variant)
+        variant = self._variants.program_name(
+            resources, material.program, len(frame.lights), sun=frame.sun is not None
+        )
+        name = frame.shading_program(material.program, variant, sun=True)
         program = resources.program(name)
         call = ChunkDraw(
             program=program,

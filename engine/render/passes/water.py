@@ -68,7 +68,7 @@ class ReflectiveWaterPass(PreparedPass):
         self._variants = LightVariants()
 
     def draws(self, frame: Frame) -> list[DrawCall]:
-        if frame.view_name.startswith(REFLECTION_PREFIX):
+        if frame.view_name.startswith(REFLECTION_PREFIX) or frame.shadow_caster:
             return []  # a water's mirrored view draws no translucent phase: nothing to prepare
         eye = frame.camera_position
         calls: list[DrawCall] = []
@@ -90,8 +90,11 @@ class ReflectiveWaterPass(PreparedPass):
                 "u_reflection": REFLECTION_UNIT,
                 "u_scene_depth": DEPTH_UNIT,
             }
-            name = self._variants.program_name(resources, material.program, lights)
+            name = self._variants.program_name(
+                resources, material.program, lights, sun=frame.sun is not None
+            )
             name = with_features(name, reflection is not None, water.fresnel, shore)
+            name = frame.shading_program(material.program, name, sun=True)
             prepared = prepare_draw(
                 frame, transform, mesh, material, frame.lights, uniforms, program_name=name
             )
