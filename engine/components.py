@@ -532,6 +532,8 @@ class Model(Watched):
     uniforms: Annotated[dict[str, Any], Uniforms(), Doc("added to (or replacing) the file's")] = (
         field(default_factory=dict)
     )
+    cast_shadows: Annotated[bool, Doc("false: its parts cast no sun shadow")] = True
+    receive_shadows: Annotated[bool, Doc("false: no sun shadow falls on its parts")] = True
 
 
 @dataclass(eq=False)

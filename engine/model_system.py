@@ -62,6 +62,8 @@ def model_material(material: ModelMaterial, model: Model, mirrored: bool = False
         colour=material.colour,  # Material makes each a float
         double_sided=material.double_sided or mirrored,
         alpha_cutoff=material.alpha_cutoff,
+        cast_shadows=model.cast_shadows,
+        receive_shadows=model.receive_shadows,
     )
 
 
@@ -205,7 +207,9 @@ def _signature(model: Model) -> tuple[Any, ...]:
         (k, tuple(v) if isinstance(v, list | tuple) else v)
         for k, v in sorted(model.uniforms.items())
     )
-    return (model.source, model.program, tuple(sorted(model.textures.items())), uniforms)
+    textures = tuple(sorted(model.textures.items()))
+    shadows = (model.cast_shadows, model.receive_shadows)
+    return (model.source, model.program, textures, uniforms, shadows)
 
 
 def _generation(resources: ResourceManager, source: str) -> int:

@@ -110,7 +110,9 @@ def fit_cascade(
     radius = float(np.ceil(radius * 16.0) / 16.0)  # no float noise in the size
     eye_to_world = np.linalg.inv(np.asarray(camera_view, dtype=np.float64))
     centre = (eye_to_world @ np.array([0.0, 0.0, -depth, 1.0]))[:3]
-    texel = 2.0 * radius / resolution
+    # One texel to spare each side: snapping moves the centre by up to one.
+    texel = 2.0 * radius / max(resolution - 2, 1)
+    half = radius + texel
     light_centre = rotation[:3, :3] @ centre
     snapped = np.floor(light_centre[:2] / texel) * texel  # whole texels: no shimmer
     along = -light_centre[2]  # distance along the light's direction
@@ -118,7 +120,7 @@ def fit_cascade(
     near_depth = np.floor((along - back) / DEPTH_QUANTUM) * DEPTH_QUANTUM
     far_depth = np.ceil((along + radius) / DEPTH_QUANTUM) * DEPTH_QUANTUM
     x, y = float(snapped[0]), float(snapped[1])
-    projection = orthographic(x - radius, x + radius, y - radius, y + radius, near_depth, far_depth)
+    projection = orthographic(x - half, x + half, y - half, y + half, near_depth, far_depth)
     return Cascade(
         near=float(near),
         far=float(far),

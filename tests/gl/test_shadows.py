@@ -1,0 +1,231 @@
+"""The sun's shadows fall where geometry says, with no acne, no gap and no wasted draws."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from engine.components import Camera, Material, Mesh, Name, Sun, Transform
+from engine.render.pipeline import Pipeline
+from engine.render.target import OffscreenTarget
+from engine.renderer import Renderer
+from engine.resources.finder import AssetFinder
+from engine.resources.manager import ResourceManager
+from engine.world import World
+from tests.conftest import ASSETS, SHADERS
+
+SIZE = (240, 240)
+HEIGHT = 30.0  # the camera looks straight down from here
+FOV = 40.0
+AMBIENT = {"u_ambient": (0.1, 0.1, 0.1), "u_specular": 0.0}
+
+
+def sun_direction(elevation: float, azimuth: float) -> np.ndarray:
+    e, a = np.radians(elevation), np.radians(azimuth)
+    return np.array([-np.cos(e) * np.sin(a), -np.sin(e), -np.cos(e) * np.cos(a)])
+
+
+def ground_and_box(
+    world: World,
+    direction: np.ndarray,
+    box: bool = True,
+    box_material: dict | None = None,
+    ground_material: dict | None = None,
+    shadows: bool = True,
+) -> None:
+    """A grey plane at y = 0 seen from above, and a 2 x 2 x 2 box resting on it at the origin."""
+    world.create_entity(
+        Name("camera"),
+        Camera(position=(0.0, HEIGHT, 0.0), pitch=-90.0, fov=FOV, near=1.0, far=200.0),
+    )
+    world.create_entity(Name("sun"), Sun(direction=direction, shadows=shadows, cascades=2,
+                                         shadow_distance=60.0))  # fmt: skip
+    world.create_entity(
+        Name("ground"),
+        Transform(rotation=(-90.0, 0.0, 0.0), scale=(60.0, 60.0, 1.0)),
+        Mesh("quad"),
+        Material("lit", colour=(0.7, 0.7, 0.7, 1.0), uniforms=AMBIENT, **(ground_material or {})),
+    )
+    if box:
+        world.create_entity(
+            Name("box"),
+            Transform(position=(0.0, 1.0, 0.0)),
+            Mesh("cube"),
+            Material("lit", colour=(0.9, 0.2, 0.2, 1.0), uniforms=AMBIENT, **(box_material or {})),
+        )
+
+
+class Scene:
+    """A renderer kept across frames, so caching can be seen."""
+
+    def __init__(self, ctx, world: World, passes=("sun_shadows", "lit")) -> None:
+        self.resources = ResourceManager(ctx, AssetFinder([ASSETS]), [SHADERS])
+        self.renderer = Renderer(ctx, self.resources, Pipeline.build(list(passes)))
+        self.target = OffscreenTarget(ctx, SIZE)
+        self.world = world
+
+    def draw(self) -> np.ndarray:
+        self.renderer.draw(self.world, self.target.framebuffer, SIZE, 0.0)
+        return np.asarray(self.target.read_image().convert("L"), dtype=np.float64)
+
+    def release(self) -> None:
+        self.target.release()
+        self.renderer.release()
+        self.resources.close()
+
+
+def draw_once(ctx, world: World, passes=("sun_shadows", "lit")) -> np.ndarray:
+    scene = Scene(ctx, world, passes)
+    try:
+        return scene.draw()
+    finally:
+        scene.release()
+
+
+def ground_points() -> np.ndarray:
+    """Where each pixel's ray meets the ground (y = 0), for the camera looking down."""
+    half = np.tan(np.radians(FOV / 2.0))
+    ys, xs = np.mgrid[0 : SIZE[1], 0 : SIZE[0]] + 0.5
+    ndc_x = xs / SIZE[0] * 2.0 - 1.0
+    ndc_y = 1.0 - ys / SIZE[1] * 2.0
+    # pitch -90: screen right is +X, screen up is -Z
+    return np.stack([ndc_x * half * HEIGHT, np.zeros_like(ndc_x), -ndc_y * half * HEIGHT], -1)
+
+
+def ray_hits_box(origins: np.ndarray, toward: np.ndarray, low, high) -> np.ndarray:
+    """Slab test: does the ray from each origin along ``toward`` pass through the box?"""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1 = (np.asarray(low) - origins) / toward
+        t2 = (np.asarray(high) - origins) / toward
+    near = np.nanmax(np.minimum(t1, t2), axis=-1)
+    far = np.nanmin(np.maximum(t1, t2), axis=-1)
+    return (far >= np.maximum(near, 0.0)) & (far > 0)
+
+
+@pytest.mark.parametrize("elevation,azimuth", [(50.0, 30.0), (35.0, 200.0)])
+def test_a_box_casts_its_shadow_where_geometry_says(ctx, world: World, elevation, azimuth):
+    direction = sun_direction(elevation, azimuth)
+    ground_and_box(world, direction)
+    picture = draw_once(ctx, world)
+    points = ground_points()
+    eye = np.array([0.0, HEIGHT, 0.0])
+    seen_box = ray_hits_box(eye + 0 * points, points - eye, (-1.05,) * 3, (1.05, 2.05, 1.05))
+    to_sun = -direction
+    margin = 0.15  # the penumbra: a few texels either side of the edge
+    low, high = np.array([-1.0, 0.0, -1.0]), np.array([1.0, 2.0, 1.0])
+    shadowed = ray_hits_box(points, to_sun, low + margin, high - margin)
+    lit = ~ray_hits_box(points, to_sun, low - margin, high + margin)
+    shadowed &= ~seen_box
+    lit &= ~seen_box
+    assert shadowed.sum() > 300 and lit.sum() > 10000
+    lit_level = np.median(picture[lit])
+    dark = picture[shadowed] < 0.5 * lit_level
+    bright = picture[lit] > 0.9 * lit_level
+    assert dark.mean() >= 0.99, dark.mean()
+    assert bright.mean() >= 0.99, bright.mean()
+
+
+@pytest.mark.parametrize("azimuth", [0.0, 37.0, 120.0])
+def test_no_acne_on_flat_ground_with_the_sun_ten_degrees_up(ctx, azimuth):
+    pictures = []
+    for shadows in (True, False):
+        w = World()
+        try:
+            ground_and_box(w, sun_direction(10.0, azimuth), box=False, shadows=shadows)
+            pictures.append(draw_once(ctx, w))
+        finally:
+            w.delete()
+    with_shadows, without = pictures
+    assert without.mean() > 20  # the sun lights the ground
+    assert np.abs(with_shadows - without).max() <= 2.0
+    assert with_shadows.std() <= without.std() + 0.5
+
+
+def test_no_gap_where_the_box_meets_the_ground(ctx, world: World):
+    direction = sun_direction(40.0, 0.0)  # travels toward -Z: the shadow lies toward -Z
+    ground_and_box(world, direction)
+    picture = draw_once(ctx, world)
+    points = ground_points()
+    eye = np.array([0.0, HEIGHT, 0.0])
+    seen_box = ray_hits_box(eye + 0 * points, points - eye, (-1.0,) * 3, (1.0, 2.0, 1.0))
+    # Ground just beyond the box's -Z face, within 0.15 units: in the shadow, no light gap.
+    x, z = points[..., 0], points[..., 2]
+    contact = (np.abs(x) < 0.8) & (z < -1.0) & (z > -1.15) & ~seen_box
+    open_ground = (np.abs(x) > 6.0) & ~seen_box
+    assert contact.sum() >= 4
+    assert picture[contact].max() < 0.5 * np.median(picture[open_ground])
+
+
+def test_cast_and_receive_flags(ctx):
+    direction = sun_direction(50.0, 30.0)
+    cases = {
+        "both": ({}, {}),
+        "box casts none": ({"cast_shadows": False}, {}),
+        "ground receives none": ({}, {"receive_shadows": False}),
+    }
+    darkest = {}
+    for name, (box, ground) in cases.items():
+        w = World()
+        try:
+            ground_and_box(w, direction, box_material=box, ground_material=ground)
+            picture = draw_once(ctx, w)
+        finally:
+            w.delete()
+        points = ground_points()
+        eye = np.array([0.0, HEIGHT, 0.0])
+        beside = ~ray_hits_box(eye + 0 * points, points - eye, (-1.1,) * 3, (1.1, 2.1, 1.1))
+        darkest[name] = np.percentile(picture[beside], 0.2)
+    lit = np.percentile(picture[beside], 50)
+    assert darkest["both"] < 0.5 * lit
+    assert darkest["box casts none"] > 0.9 * lit
+    assert darkest["ground receives none"] > 0.9 * lit
+
+
+def test_a_still_scene_draws_no_shadow_map_and_a_moved_box_redraws_its_cascades(ctx, world):
+    ground_and_box(world, sun_direction(50.0, 30.0))
+    scene = Scene(ctx, world)
+    try:
+        first = scene.draw()
+        for _ in range(2):
+            scene.draw()
+        shadows = scene.renderer.pipeline.get("sun_shadows")
+        assert shadows.cascades_drawn == 0  # nothing moved: every map kept
+        again = scene.draw()
+        assert np.array_equal(first, again)
+        box = world.entity_named("box")
+        assert box is not None
+        world.component(box, Transform).position = (3.0, 1.0, 0.0)
+        moved = scene.draw()
+        assert shadows.cascades_drawn >= 1 and shadows.caster_draws >= 1
+        assert not np.array_equal(first, moved)  # the shadow went with it
+        scene.draw()
+        assert shadows.cascades_drawn == 0
+    finally:
+        scene.release()
+
+
+def test_sub_texel_camera_moves_keep_the_shadow_maps(ctx, world):
+    ground_and_box(world, sun_direction(50.0, 30.0))
+    scene = Scene(ctx, world)
+    try:
+        for _ in range(3):
+            scene.draw()
+        shadows = scene.renderer.pipeline.get("sun_shadows")
+        camera = next(c for _, c in world.query_component(Camera))
+        redraws = 0
+        for _ in range(8):
+            camera.position = camera.position + np.array([0.001, 0.0, 0.0])
+            scene.draw()
+            redraws += shadows.cascades_drawn
+        assert redraws <= 2  # 8 mm in all: a texel boundary crossed at most once or twice
+    finally:
+        scene.release()
+
+
+def test_without_a_sun_the_pass_changes_nothing(ctx, world):
+    ground_and_box(world, sun_direction(50.0, 30.0))
+    sun = next(e for e, _ in world.query_component(Sun))
+    world.delete_entity(sun)
+    with_pass = draw_once(ctx, world, ("sun_shadows", "lit"))
+    without = draw_once(ctx, world, ("lit",))
+    assert np.array_equal(with_pass, without)
