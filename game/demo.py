@@ -18,6 +18,7 @@ from engine.components import (
     Mesh,
     Name,
     Skybox,
+    Sun,
     Terrain,
     Transform,
     Water,
@@ -49,6 +50,18 @@ def build_demo(world: World, camera: CameraStart | None = None, sky: str = SKY) 
         Camera(position=np.array(start.position), yaw=start.yaw, pitch=start.pitch, fov=start.fov),
     )
     world.create_entity(Name("sky"), Skybox(cubemap=sky))
+    world.create_entity(
+        Name("daylight"),
+        Sun(
+            direction=(0.7, -0.25, -0.45),
+            colour=(1.0, 0.9, 0.78),
+            intensity=1.0,
+            cascades=3,
+            shadow_resolution=1024,
+            shadow_distance=3000.0,
+            split_lambda=0.5,
+        ),
+    )
     world.create_entity(
         Name("sun-lamp"),
         Light(

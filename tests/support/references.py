@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-from engine.components import Water
+from engine.components import Sun, Water
 from engine.world import World
 from game import paths
 from game.demo import CameraStart
@@ -82,6 +82,7 @@ class Case:
     overlays: Callable[[World], None] | None = None  # what the overlays show
     debug_view: str = "lit"
     size: tuple[int, int] = SIZE
+    no_sun: bool = False  # the scene's sun taken out: the picture from before there was one
 
 
 CASES: dict[str, Case] = {
@@ -105,6 +106,13 @@ CASES: dict[str, Case] = {
     "light_radii": Case(
         scene=GALLERY, camera=None, time=3.0, features=True, debug_view="light_radii"
     ),
+    # the sun's cascades (F4), and the demo and gallery without their sun: these two
+    # references are the stills from before the sun existed, unchanged
+    "shadow_cascades": Case(
+        scene=GALLERY, camera=None, time=3.0, features=True, debug_view="shadow_cascades"
+    ),
+    "full_no_sun": Case(no_sun=True),
+    "gallery_no_sun": Case(scene=GALLERY, camera=None, time=3.0, features=True, no_sun=True),
     # the overlays, over the demo
     "help_overlay": Case(overlays=overlay_worlds.help_overlay, size=OVERLAY_SIZE),
     "stats_overlay": Case(overlays=overlay_worlds.stats_overlay, size=OVERLAY_SIZE),
@@ -121,6 +129,9 @@ def options(case: str | Case) -> StillOptions:
     def edit(world: World) -> None:
         if not spec.features:
             features_off(world)
+        if spec.no_sun:
+            for entity in [e for e, _ in world.query_component(Sun)]:
+                world.delete_entity(entity)
         if overlays is not None:
             overlays(world)
 
