@@ -237,9 +237,9 @@ class Material(Watched):
         float, Range(0.0, 1.0), Doc("above 0, cut out what is more transparent than this")
     ] = 0.0
     cast_shadows: Annotated[bool, Doc("false: the sun's shadow maps leave it out")] = True
-    receive_shadows: Annotated[bool, Doc("false: the sun lights it as if nothing were in the way")] = (
-        True
-    )
+    receive_shadows: Annotated[
+        bool, Doc("false: the sun lights it as if nothing were in the way")
+    ] = True
 
     def __post_init__(self) -> None:
         self.colour = _floats4(self.colour)
@@ -345,9 +345,7 @@ class Sun:
     colour: Colour3 = (1.0, 0.96, 0.88)
     intensity: Annotated[float, Range(0.0, 1000.0), Doc("multiplies the colour")] = 1.0
     shadows: Annotated[bool, Doc("false: the sun lights everything, nothing casts")] = True
-    shadow_resolution: Annotated[int, Range(16, 4096), Doc("texels a side of each cascade")] = (
-        1024
-    )
+    shadow_resolution: Annotated[int, Range(16, 4096), Doc("texels a side of each cascade")] = 1024
     cascades: Annotated[int, Range(1, 4), Doc("slices of the view, each with its own map")] = 3
     shadow_distance: Annotated[
         float, Range(above=0.0), Doc("how far from the camera shadows reach (capped at far)")

@@ -158,8 +158,14 @@ def cascades_for(
     rotation = light_rotation(direction)
     return [
         fit_cascade(
-            float(splits[i]), float(splits[i + 1]), camera_view, tan_x, tan_y, rotation,
-            resolution, reach,
+            float(splits[i]),
+            float(splits[i + 1]),
+            camera_view,
+            tan_x,
+            tan_y,
+            rotation,
+            resolution,
+            reach,
         )  # fmt: skip
         for i in range(count)
     ]

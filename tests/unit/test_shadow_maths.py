@@ -8,9 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from engine import math3d
+from engine.errors import SceneError
 from engine.render.shadow_maths import cascades_for, practical_splits, slice_sphere
 from engine.scene import loads_scene
-from engine.errors import SceneError
 
 
 def test_practical_splits_run_from_near_to_the_distance_and_grow():
@@ -67,9 +67,7 @@ def test_every_slice_lies_inside_its_cascade(pose, direction, count):
 
 @settings(max_examples=40, deadline=None)
 @given(poses, st.floats(-50, 50), st.floats(-50, 50), st.floats(-90, 90))
-def test_cascades_move_by_whole_texels_and_keep_their_size_as_the_camera_turns(
-    pose, dx, dz, turn
-):
+def test_cascades_move_by_whole_texels_and_keep_their_size_as_the_camera_turns(pose, dx, dz, turn):
     x, y, z, yaw, pitch = pose
     projection = math3d.perspective(50.0, 16 / 9, 0.5, 1000.0)
     direction = np.array([-0.4, -0.8, -0.3])

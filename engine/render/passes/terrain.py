@@ -67,9 +67,7 @@ class LitTerrainPass(PreparedPass):
             if entity in frame.exclude:  # not in this view (a shadow map's non-caster)
                 continue
             if mesh.kind != "heightmap":
-                calls.append(
-                    prepare_draw(frame, transform, mesh, material, frame.lights, sun=True)
-                )
+                calls.append(prepare_draw(frame, transform, mesh, material, frame.lights, sun=True))
                 continue
             seen.add(entity)
             chunked = frame.resources.terrain(mesh)

@@ -96,7 +96,13 @@ class ReflectiveWaterPass(PreparedPass):
             name = with_features(name, reflection is not None, water.fresnel, shore)
             name = frame.shading_program(material.program, name, sun=True)
             prepared = prepare_draw(
-                frame, transform, mesh, material, frame.lights, uniforms, program_name=name,
+                frame,
+                transform,
+                mesh,
+                material,
+                frame.lights,
+                uniforms,
+                program_name=name,
                 sun=True,
             )
             call = WaterDraw(**{f.name: getattr(prepared, f.name) for f in fields(DrawCall)})
