@@ -353,6 +353,10 @@ class Sun:
     split_lambda: Annotated[
         float, Range(0.0, 1.0), Doc("0: even slices, 1: logarithmic; between: a mix")
     ] = 0.75
+    shadow_filter: Annotated[
+        Literal["auto", "hard", "soft"],
+        Doc("soft: four filter taps; hard: one; auto: soft on a GPU, hard on a CPU renderer"),
+    ] = "auto"
     cascade_blend: Annotated[
         float, Range(0.0, 0.5), Doc("the share of each slice blended into the next")
     ] = 0.15

@@ -37,7 +37,7 @@ from game import demo, paths
 
 log = logging.getLogger(__name__)
 
-DEFAULT_PASSES = ("planar_reflection", "skybox", "terrain", "scene_depth", "water")
+DEFAULT_PASSES = ("sun_shadows", "planar_reflection", "skybox", "terrain", "scene_depth", "water")
 DEFAULT_SCENE = Path(__file__).resolve().parent / "levels" / "demo.toml"
 
 

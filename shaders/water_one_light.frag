@@ -2,6 +2,7 @@
 // water.frag for exactly one light: the ruffled normal is built and lit in tangent space
 // and turned into the world only for the reflection and the Fresnel term.
 #include "include/one_light.glsl"
+#include "include/sun.glsl"
 #include "include/water_features.glsl"
 
 uniform sampler2D u_diffuse;
@@ -31,5 +32,9 @@ void main() {
     vec3 reflection = reflected_colour(cube, n.xy);
     vec3 lit = albedo.rgb * u_ambient
              + one_point_light(albedo.rgb, n, v_to_light, v_to_eye, u_shininess, u_specular);
+#ifdef SUN
+    lit += sun_light(albedo.rgb, normalize(world_n), normalize(v_normal), u_camera_pos + v_incident,
+                     u_shininess, u_specular);
+#endif
     f_colour = water_colour(lit, albedo.a, reflection, -v_incident, world_n);
 }

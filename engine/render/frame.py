@@ -111,7 +111,9 @@ class Frame:
 
     def sun_defines(self) -> str:
         """The defines of ``include/sun.glsl`` this frame's sun needs."""
-        return "SUN,SUN_SHADOWS" if self.sun_shadows is not None else "SUN"
+        if self.sun_shadows is None:
+            return "SUN"
+        return "SUN,SUN_SHADOWS,SUN_SOFT_SHADOWS" if self.sun_shadows.soft else "SUN,SUN_SHADOWS"
 
     def child(
         self,

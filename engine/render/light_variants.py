@@ -21,12 +21,10 @@ class LightVariants:
     def __init__(self) -> None:
         self._variants: dict[str, str | None] = {}
 
-    def program_name(
-        self, resources: ResourceManager, name: str, light_count: int, sun: bool = False
-    ) -> str:
+    def program_name(self, resources: ResourceManager, name: str, light_count: int) -> str:
         """The program to draw ``name``'s material with when the frame has ``light_count``
-        point lights; with a sun as well the full program, which lights the sun too."""
-        if light_count != 1 or sun:
+        point lights (the variants light the sun too, include/sun.glsl)."""
+        if light_count != 1:
             return name
         if name not in self._variants:
             variant = name + ONE_LIGHT_SUFFIX

@@ -337,9 +337,22 @@ def test_editing_an_include_reloads_every_program_that_includes_it(
     path.write_text(path.read_text() + "\n// edited\n")
     scene.frames(5)
     reloaded = sorted(r.resource for r in scene.reloads)
-    # The water's feature variants (water#WATER_...) include both files too.
-    assert [r for r in reloaded if "#" not in r] == ["program:terrain", "program:water"]
-    assert all(r.startswith("program:water#") for r in reloaded if "#" in r)
+    # The water's feature variants (water#WATER_...) include both files too, and so do the
+    # variants the demo's sun draws with (name#...SUN...) and its shadow maps' programs
+    # (name@shadow_caster: the material's vertex stage).
+    assert [r for r in reloaded if "#" not in r and "@" not in r] == [
+        "program:terrain",
+        "program:water",
+    ]
+    bases = {r.split("#")[0] for r in reloaded}
+    assert bases <= {
+        "program:terrain",
+        "program:water",
+        "program:terrain_one_light",
+        "program:water_one_light",
+        "program:terrain@shadow_caster",
+    }, bases
+    assert all(r.startswith("program:water#") or "SUN" in r for r in reloaded if "#" in r)
     assert all(r.ok for r in scene.reloads)
     assert scene.resources.program_generation("terrain") == generations["terrain"] + 1
     assert scene.resources.program_generation("water") == generations["water"] + 1

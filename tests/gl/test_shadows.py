@@ -32,14 +32,16 @@ def ground_and_box(
     box_material: dict | None = None,
     ground_material: dict | None = None,
     shadows: bool = True,
+    shadow_filter: str = "auto",
 ) -> None:
     """A grey plane at y = 0 seen from above, and a 2 x 2 x 2 box resting on it at the origin."""
     world.create_entity(
         Name("camera"),
         Camera(position=(0.0, HEIGHT, 0.0), pitch=-90.0, fov=FOV, near=1.0, far=200.0),
     )
-    world.create_entity(Name("sun"), Sun(direction=direction, shadows=shadows, cascades=2,
-                                         shadow_distance=60.0))  # fmt: skip
+    sun = Sun(direction=direction, shadows=shadows, cascades=2, shadow_distance=60.0)
+    sun.shadow_filter = shadow_filter  # type: ignore[assignment]
+    world.create_entity(Name("sun"), sun)
     world.create_entity(
         Name("ground"),
         Transform(rotation=(-90.0, 0.0, 0.0), scale=(60.0, 60.0, 1.0)),
@@ -102,10 +104,13 @@ def ray_hits_box(origins: np.ndarray, toward: np.ndarray, low, high) -> np.ndarr
     return (far >= np.maximum(near, 0.0)) & (far > 0)
 
 
+@pytest.mark.parametrize("shadow_filter", ["hard", "soft"])
 @pytest.mark.parametrize("elevation,azimuth", [(50.0, 30.0), (35.0, 200.0)])
-def test_a_box_casts_its_shadow_where_geometry_says(ctx, world: World, elevation, azimuth):
+def test_a_box_casts_its_shadow_where_geometry_says(
+    ctx, world: World, elevation, azimuth, shadow_filter
+):
     direction = sun_direction(elevation, azimuth)
-    ground_and_box(world, direction)
+    ground_and_box(world, direction, shadow_filter=shadow_filter)
     picture = draw_once(ctx, world)
     points = ground_points()
     eye = np.array([0.0, HEIGHT, 0.0])
@@ -125,13 +130,15 @@ def test_a_box_casts_its_shadow_where_geometry_says(ctx, world: World, elevation
     assert bright.mean() >= 0.99, bright.mean()
 
 
+@pytest.mark.parametrize("shadow_filter", ["hard", "soft"])
 @pytest.mark.parametrize("azimuth", [0.0, 37.0, 120.0])
-def test_no_acne_on_flat_ground_with_the_sun_ten_degrees_up(ctx, azimuth):
+def test_no_acne_on_flat_ground_with_the_sun_ten_degrees_up(ctx, azimuth, shadow_filter):
     pictures = []
     for shadows in (True, False):
         w = World()
         try:
-            ground_and_box(w, sun_direction(10.0, azimuth), box=False, shadows=shadows)
+            direction = sun_direction(10.0, azimuth)
+            ground_and_box(w, direction, box=False, shadows=shadows, shadow_filter=shadow_filter)
             pictures.append(draw_once(ctx, w))
         finally:
             w.delete()
@@ -141,9 +148,10 @@ def test_no_acne_on_flat_ground_with_the_sun_ten_degrees_up(ctx, azimuth):
     assert with_shadows.std() <= without.std() + 0.5
 
 
-def test_no_gap_where_the_box_meets_the_ground(ctx, world: World):
+@pytest.mark.parametrize("shadow_filter", ["hard", "soft"])
+def test_no_gap_where_the_box_meets_the_ground(ctx, world: World, shadow_filter):
     direction = sun_direction(40.0, 0.0)  # travels toward -Z: the shadow lies toward -Z
-    ground_and_box(world, direction)
+    ground_and_box(world, direction, shadow_filter=shadow_filter)
     picture = draw_once(ctx, world)
     points = ground_points()
     eye = np.array([0.0, HEIGHT, 0.0])

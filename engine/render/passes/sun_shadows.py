@@ -33,6 +33,7 @@ from engine.render.shadow_maths import (
     tile_matrix,
     tile_rect,
 )
+from engine.render.target import is_software_renderer
 from engine.render.terrain_lod import pixel_scale
 from engine.world import World
 
@@ -50,6 +51,7 @@ class SunShadowMaps:
     atlas: moderngl.Texture
     cascades: list[Cascade]
     uniforms: dict[str, bytes]
+    soft: bool = False  # four filter taps (SUN_SOFT_SHADOWS), not one
 
 
 class SunShadowPass(RenderPass):
@@ -99,8 +101,11 @@ class SunShadowPass(RenderPass):
             self._draw_cascade(frame, index, cascade, exclude, lod)
             self._keys[index] = key
         assert self.atlas is not None
+        soft = sun.shadow_filter == "soft" or (
+            sun.shadow_filter == "auto" and not is_software_renderer(frame.ctx)
+        )
         frame.sun_shadows = SunShadowMaps(
-            self.atlas, cascades, pack_uniforms(frame, sun, cascades, self.atlas.size)
+            self.atlas, cascades, pack_uniforms(frame, sun, cascades, self.atlas.size), soft
         )
 
     @staticmethod
@@ -220,12 +225,15 @@ def pack_uniforms(
     """The cascades' uniforms of ``include/sun.glsl``, as bytes, once per frame."""
     count = len(cascades)
     resolution = int(sun.shadow_resolution)
-    matrices = np.tile(np.eye(4), (MAX_CASCADES, 1, 1))
+    scales = np.ones((MAX_CASCADES, 4))
+    offsets = np.zeros((MAX_CASCADES, 4))
     cascade_rows = np.zeros((MAX_CASCADES, 4))
     cascade_rows[:, 2] = 1e30  # splits past the last cascade: never reached
     rects = np.zeros((MAX_CASCADES, 4))
     for index, cascade in enumerate(cascades):
-        matrices[index] = tile_matrix(index, count) @ cascade.matrix
+        to_tile = tile_matrix(index, count) @ cascade.projection  # diagonal, then offset
+        scales[index, :3] = np.diag(to_tile)[:3]
+        offsets[index, :3] = to_tile[:3, 3]
         cascade_rows[index] = (cascade.texel, 1.0 / cascade.depth_range, cascade.far, 0.0)
         rects[index] = tile_rect(index, count, resolution, KERNEL_TEXELS)
     params = (count, float(sun.cascade_blend), 1.0 / atlas_size[0], 1.0 / atlas_size[1])
@@ -235,7 +243,9 @@ def pack_uniforms(
         return np.ascontiguousarray(values, dtype=np.float32).tobytes()
 
     return {
-        "u_shadow_matrix": f4(np.transpose(matrices, (0, 2, 1))),  # column-major
+        "u_shadow_light": f4(cascades[0].view[:3, :3].T),  # column-major
+        "u_shadow_scale": f4(scales),
+        "u_shadow_offset": f4(offsets),
         "u_shadow_cascade": f4(cascade_rows),
         "u_shadow_rect": f4(rects),
         "u_shadow_view_z": f4(np.asarray(frame.view, dtype=np.float64)[2]),

@@ -128,9 +128,7 @@ class LitTerrainPass(PreparedPass):
         payload: bytes,
     ) -> ChunkDraw:
         resources = frame.resources
-        variant = self._variants.program_name(
-            resources, material.program, len(frame.lights), sun=frame.sun is not None
-        )
+        variant = self._variants.program_name(resources, material.program, len(frame.lights))
         name = frame.shading_program(material.program, variant, sun=True)
         program = resources.program(name)
         call = ChunkDraw(

@@ -90,9 +90,7 @@ class ReflectiveWaterPass(PreparedPass):
                 "u_reflection": REFLECTION_UNIT,
                 "u_scene_depth": DEPTH_UNIT,
             }
-            name = self._variants.program_name(
-                resources, material.program, lights, sun=frame.sun is not None
-            )
+            name = self._variants.program_name(resources, material.program, lights)
             name = with_features(name, reflection is not None, water.fresnel, shore)
             name = frame.shading_program(material.program, name, sun=True)
             prepared = prepare_draw(
