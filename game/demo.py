@@ -53,9 +53,9 @@ def build_demo(world: World, camera: CameraStart | None = None, sky: str = SKY) 
     world.create_entity(
         Name("daylight"),
         Sun(
-            direction=(0.7, -0.25, -0.45),
-            colour=(1.0, 0.9, 0.78),
-            intensity=1.0,
+            direction=(0.8, -0.14, -0.5),
+            colour=(1.0, 0.86, 0.7),
+            intensity=1.2,
             cascades=3,
             shadow_resolution=1024,
             shadow_distance=3000.0,

@@ -45,6 +45,22 @@ def camera(position: str, yaw: float, pitch: float, fov: float = 45.0) -> dict[s
     return {"camera_changes": {"position": (x, y, z), "yaw": yaw, "pitch": pitch, "fov": fov}}
 
 
+def sun_shadows(on: bool) -> Any:
+    """An edit: the scene's sun with soft shadows (as on a GPU), or with none."""
+
+    def edit(world: Any) -> None:
+        from engine.components import Sun
+
+        for _, sun in world.query_component(Sun):
+            sun.shadows = on
+            sun.shadow_filter = "soft"
+
+    return edit
+
+
+CLOSE = camera("1985,185,3975", -22.0, -14.0, 55.0)  # the gallery's props, near
+HILLS = camera("2056,420,3900", 10.0, -14.0)  # the demo's hills over the lakes
+
 STILLS: dict[str, StillOptions] = {
     "demo": still(DEMO, camera=START),
     "gallery": still(GALLERY, time=3.0),
@@ -57,7 +73,15 @@ STILLS: dict[str, StillOptions] = {
     "reflections_lake": still(DEMO, time=30.0, msaa=4, **camera("3600,140,2300", 60.0, -4.0)),
     "reflections_probe": still(GALLERY, time=2.0, msaa=4, **camera("1820,330,3700", 10.0, -8.0)),
 }
-for view in ("wireframe", "normals", "depth", "uv", "light_radii"):
+STILLS.update(
+    {
+        "shadows_gallery": still(GALLERY, time=3.0, edit=sun_shadows(True), **CLOSE),
+        "shadows_gallery_off": still(GALLERY, time=3.0, edit=sun_shadows(False), **CLOSE),
+        "shadows_hills": still(DEMO, time=30.0, edit=sun_shadows(True), **HILLS),
+        "shadows_hills_off": still(DEMO, time=30.0, edit=sun_shadows(False), **HILLS),
+    }
+)
+for view in ("wireframe", "normals", "depth", "uv", "light_radii", "shadow_cascades"):
     STILLS[f"debug_{view}"] = still(GALLERY, size=(400, 225), time=3.0, debug_view=view)
 
 
