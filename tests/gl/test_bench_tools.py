@@ -26,3 +26,16 @@ def test_every_copy_is_measured() -> None:
     hows = {r["how"] for r in rows}
     assert {"glBlitFramebuffer, depth only", "glCopyTexSubImage2D", "read back to the CPU"} <= hows
     assert all(r["ms"] >= 0 for r in rows)
+
+
+def test_the_shadow_benchmark_runs_and_writes_its_table(tmp_path) -> None:
+    import json
+
+    from tools.bench_shadows import VARIANTS, main
+
+    out = tmp_path / "shadows.json"
+    assert main(["--sizes", "64x36", "--cubes", "1", "--frames", "1", "--runs", "1",
+                 "--json", str(out)]) == 0  # fmt: skip
+    results = json.loads(out.read_text())
+    assert set(results) == {"demo 64x36", "cubes 1"}
+    assert all(set(row) == set(VARIANTS) and min(row.values()) > 0 for row in results.values())

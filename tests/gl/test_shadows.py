@@ -237,3 +237,22 @@ def test_without_a_sun_the_pass_changes_nothing(ctx, world):
     with_pass = draw_once(ctx, world, ("sun_shadows", "lit"))
     without = draw_once(ctx, world, ("lit",))
     assert np.array_equal(with_pass, without)
+
+
+def test_instanced_casters_are_culled_per_cascade(ctx, world):
+    ground_and_box(world, sun_direction(50.0, 30.0), box=False)
+    for i in range(400):  # a 20 x 20 grid 600 units wide: most of it far outside every map
+        world.create_entity(
+            Transform(position=((i % 20 - 10) * 30.0, 1.0, (i // 20 - 10) * 30.0)),
+            Mesh("cube"),
+            Material("lit", colour=(0.5, 0.5, 0.9, 1.0), uniforms=AMBIENT),
+        )
+    scene = Scene(ctx, world)
+    try:
+        scene.draw()
+        shadows = scene.renderer.pipeline.get("sun_shadows")
+        assert shadows.cascades_drawn == 2
+        assert 0 < shadows.instances_drawn < 0.1 * 2 * 400, shadows.instances_drawn
+        assert shadows.instances_culled > 0.9 * 2 * 400
+    finally:
+        scene.release()

@@ -57,8 +57,10 @@ class SunShadowMaps:
 class SunShadowPass(RenderPass):
     """Draw the cascades of the scene's sun that changed; publish them on the frame.
 
-    ``cascades_drawn`` and ``caster_draws`` count what the last frame drew (a still
-    scene: none), for tests and benchmarks; ``caching`` False redraws every cascade.
+    ``cascades_drawn``, ``caster_draws`` and ``instances_drawn`` / ``instances_culled``
+    count what the last frame drew (a still scene: none; instanced batches are culled
+    against each cascade's box), for tests and benchmarks; ``caching`` False redraws
+    every cascade.
     """
 
     name = "sun_shadows"
@@ -71,6 +73,7 @@ class SunShadowPass(RenderPass):
         self.caching = True
         self.cascades_drawn = 0
         self.caster_draws = 0
+        self.instances_drawn = self.instances_culled = 0
         self.atlas: moderngl.Texture | None = None
         self._framebuffer: moderngl.Framebuffer | None = None
         self._layout: tuple[int, int] = (0, 0)  # resolution, cascades of the atlas
@@ -81,6 +84,7 @@ class SunShadowPass(RenderPass):
 
     def render(self, frame: Frame) -> None:
         self.cascades_drawn = self.caster_draws = 0
+        self.instances_drawn = self.instances_culled = 0
         sun = frame.sun
         if sun is None or not sun.shadows or frame.shadow_caster:
             return
@@ -186,6 +190,8 @@ class SunShadowPass(RenderPass):
         frame.render_view(child, (Phase.OPAQUE,))
         self.cascades_drawn += 1
         self.caster_draws += child.counters.draw_calls
+        self.instances_drawn += child.counters.instances_drawn
+        self.instances_culled += child.counters.instances_culled
         frame.counters.draw_calls += child.counters.draw_calls
 
     def _release_atlas(self) -> None:
