@@ -308,8 +308,11 @@ def open_run(ctx: moderngl.Context, config: Config, size: tuple[int, int]) -> Ru
     preload(scene, resources)
     # Every feature's pass, whether or not the scene names it: the offscreen views first
     # (probes before mirrors), the depth copy after the sky.
+    # The sun's shadow maps, if the scene has them, come before every other view.
     rest = [n for n in scene.passes or [] if n not in FEATURE_PASSES]
-    scene.passes = ["reflection_probes", "planar_reflection", *rest, "scene_depth"]
+    first = [n for n in rest if n == "sun_shadows"]
+    rest = [n for n in rest if n not in first]
+    scene.passes = [*first, "reflection_probes", "planar_reflection", *rest, "scene_depth"]
     renderer = Renderer(ctx, resources, build_pipeline(scene))
     probes = renderer.pipeline.get("reflection_probes")
     probes.use_raw_gl = config.raw_gl  # type: ignore[attr-defined]
