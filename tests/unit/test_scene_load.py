@@ -55,9 +55,16 @@ def test_demo_scene_is_the_demo_level_entity_for_entity(world: World):
 def test_demo_scene_header():
     scene = level("demo.toml")
     assert scene.name == "demo"
-    assert scene.passes == ["planar_reflection", "skybox", "terrain", "scene_depth", "water"]
+    assert scene.passes == [
+        "sun_shadows",
+        "planar_reflection",
+        "skybox",
+        "terrain",
+        "scene_depth",
+        "water",
+    ]
     assert scene.resources.cubemaps == ["cubemaps/sky"]
-    assert scene.names() == ["camera", "sky", "sun-lamp", "terrain", "water"]
+    assert scene.names() == ["camera", "sky", "daylight", "sun-lamp", "terrain", "water"]
     assert scene.asset_roots[0] == LEVELS.resolve()  # paths start at the scene's folder
 
 
@@ -179,6 +186,7 @@ def test_scene_pass_order_builds_the_pipeline():
     # The file lists skybox before the opaque passes; phases put the other views first
     # (probes before the mirrored view, by their tie) and the sky after the opaque passes.
     assert pipeline.names == [
+        "sun_shadows",
         "reflection_probes",
         "planar_reflection",
         "terrain",

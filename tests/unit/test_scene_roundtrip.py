@@ -36,6 +36,7 @@ from tests.conftest import ASSETS, REPO, SHADERS
 
 LEVELS = REPO / "game" / "levels"
 PASSES = [
+    "sun_shadows",
     "skybox",
     "terrain",
     "lit",
