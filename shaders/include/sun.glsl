@@ -71,7 +71,11 @@ float shadow_in(int i, vec3 light_pos, vec3 light_normal, float cos_l) {
 }
 
 // 1 lit .. 0 shadowed; blended into the next cascade over the last share of each, and
-// faded out over the last share of the last, so no seam and no hard edge shows.
+// faded out over the last share of the last, so no seam and no hard edge shows. With
+// SUN_SOFT_SHADOWS the two cascades are both looked up and mixed; without, each pixel of
+// the band looks up one of them, the next with the blend's weight (a fixed interleaved-
+// gradient dither): a CPU renderer runs both sides of every branch, so a second look-up
+// would cost every pixel, not only the band's.
 float sun_shadow(vec3 world_pos, vec3 normal, float cos_l) {
     if (u_shadows_off) {
         return 1.0;
@@ -81,15 +85,22 @@ float sun_shadow(vec3 world_pos, vec3 normal, float cos_l) {
         return 1.0;
     }
     int i = int(at.x);
+    bool last = i + 1 >= int(u_shadow_params.x);
     vec3 light_pos = u_shadow_light * world_pos;
     vec3 light_normal = u_shadow_light * normal;
+#ifdef SUN_SOFT_SHADOWS
     float lit = shadow_in(i, light_pos, light_normal, cos_l);
     if (at.y > 0.0) {
-        float next = i + 1 < int(u_shadow_params.x)
-                   ? shadow_in(i + 1, light_pos, light_normal, cos_l) : 1.0;
+        float next = last ? 1.0 : shadow_in(i + 1, light_pos, light_normal, cos_l);
         lit = mix(lit, next, at.y);
     }
     return lit;
+#else
+    float dither = fract(52.9829189 * fract(dot(gl_FragCoord.xy, vec2(0.06711056, 0.00583715))));
+    bool next = !last && dither < at.y;
+    float lit = shadow_in(next ? i + 1 : i, light_pos, light_normal, cos_l);
+    return last ? mix(lit, 1.0, at.y) : lit;
+#endif
 }
 #endif
 

@@ -86,6 +86,8 @@ class SunShadowPass(RenderPass):
         self.cascades_drawn = self.caster_draws = 0
         self.instances_drawn = self.instances_culled = 0
         sun = frame.sun
+        if sun is None and self.atlas is not None:
+            self._release_atlas()  # the sun is gone: so is its memory
         if sun is None or not sun.shadows or frame.shadow_caster:
             return
         resolution, count = int(sun.shadow_resolution), int(sun.cascades)
