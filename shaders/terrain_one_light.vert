@@ -1,7 +1,6 @@
 #version 330 core
 // The terrain's vertex stage for exactly one light (see include/one_light.glsl).
 #include "include/one_light.glsl"
-#include "include/sun.glsl"
 
 uniform mat4 u_model;
 uniform mat3 u_normal_matrix;
@@ -18,6 +17,7 @@ out vec2 v_texcoord;
 out vec3 v_to_light;  // tangent space
 out vec3 v_to_eye;    // tangent space
 #ifdef SUN
+uniform vec3 u_sun_direction;  // as include/sun.glsl has it: unit, toward the sun
 out vec3 v_to_sun;    // tangent space
 out vec3 v_world_pos;
 out vec3 v_normal;
