@@ -256,3 +256,47 @@ def test_instanced_casters_are_culled_per_cascade(ctx, world):
         assert shadows.instances_culled > 0.9 * 2 * 400
     finally:
         scene.release()
+
+
+def test_an_alpha_masked_material_casts_its_cut_out_shape(ctx, tmp_path):
+    from PIL import Image
+
+    (tmp_path / "textures").mkdir()
+    stripes = np.zeros((64, 64, 4), dtype=np.uint8)
+    stripes[..., :3] = 200
+    stripes[:, ::16, 3] = 255  # opaque in 4 stripes of 8 texels, the rest cut out
+    for offset in range(1, 8):
+        stripes[:, offset::16, 3] = 255
+    Image.fromarray(stripes, "RGBA").save(tmp_path / "textures" / "stripes.png")
+    shadowed = {}
+    for cutout in (0.0, 0.5):
+        w = World()
+        try:
+            ground_and_box(w, sun_direction(45.0, 90.0), box=False)  # travels toward -X
+            material = Material("lit", textures={"u_diffuse": "textures/stripes.png"},
+                                alpha_cutoff=cutout, cast_shadows=True)  # fmt: skip
+            w.create_entity(
+                Transform(position=(6.0, 8.0, 0.0), rotation=(-90.0, 0.0, 0.0),
+                          scale=(3.0, 3.0, 1.0)),
+                Mesh("quad"),
+                material,
+            )  # fmt: skip
+            resources = ResourceManager(ctx, AssetFinder([tmp_path, ASSETS]), [SHADERS])
+            renderer = Renderer(ctx, resources, Pipeline.build(["sun_shadows", "lit"]))
+            target = OffscreenTarget(ctx, SIZE)
+            try:
+                renderer.draw(w, target.framebuffer, SIZE, 0.0)
+                picture = np.asarray(target.read_image().convert("L"), dtype=np.float64)
+            finally:
+                target.release()
+                renderer.release()
+                resources.close()
+        finally:
+            w.delete()
+        points = ground_points()
+        # 8 units up at 45 degrees: its shadow falls 8 units toward -X, clear of the quad
+        near = (np.abs(points[..., 0] + 2.0) < 3.5) & (np.abs(points[..., 2]) < 3.5)
+        lit = np.median(picture[~near])
+        shadowed[cutout] = float((picture[near] < 0.5 * lit).mean())
+    assert shadowed[0.0] > 0.0
+    assert 0.3 < shadowed[0.5] / max(shadowed[0.0], 1e-9) < 0.8, shadowed
