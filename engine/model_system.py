@@ -83,6 +83,8 @@ def model_material(material: ModelMaterial, model: Model, mirrored: bool = False
         alpha_cutoff=material.alpha_cutoff,
         mirrored=mirrored,
         samplers=dict(material.samplers),
+        cast_shadows=model.cast_shadows,
+        receive_shadows=model.receive_shadows,
     )
 
 
@@ -300,7 +302,9 @@ def _signature(model: Model) -> tuple[Any, ...]:
         (k, tuple(v) if isinstance(v, list | tuple) else v)
         for k, v in sorted(model.uniforms.items())
     )
-    return (model.source, model.program, tuple(sorted(model.textures.items())), uniforms)
+    textures = tuple(sorted(model.textures.items()))
+    shadows = (model.cast_shadows, model.receive_shadows)
+    return (model.source, model.program, textures, uniforms, shadows)
 
 
 def _generation(resources: ResourceManager, source: str) -> int:

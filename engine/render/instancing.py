@@ -181,6 +181,8 @@ def material_signature(material: Material) -> tuple[Any, ...]:
             float(material.alpha_cutoff),
             material.mirrored,
             tuple(sorted(material.samplers.items())),
+            bool(material.cast_shadows),
+            bool(material.receive_shadows),
         )
         material.__dict__["_key"] = cached
     return cached
@@ -207,6 +209,8 @@ def copy_material(material: Material) -> Material:
         alpha_cutoff=material.alpha_cutoff,
         mirrored=material.mirrored,
         samplers=dict(material.samplers),
+        cast_shadows=material.cast_shadows,
+        receive_shadows=material.receive_shadows,
     )
 
 
@@ -261,6 +265,9 @@ class InstancedMeshPass(PreparedPass):
 
     query: ClassVar[tuple[type, ...]] = (Transform, Mesh, Material)
     marker: ClassVar[type[PassMarker] | None] = None
+    # True: the pass's programs include include/sun.glsl and get the sun's defines
+    # (Frame.shading_program); a plugin pass opts in the same way.
+    receives_sun: ClassVar[bool] = False
 
     def __init__(self) -> None:
         super().__init__()
@@ -600,7 +607,7 @@ class InstancedMeshPass(PreparedPass):
         self, frame: Frame, view: _View, batch: Batch, base: int, count: int, depth: float
     ) -> DrawCall:
         resources = frame.resources
-        program_name = frame.shading_program(batch.program)
+        program_name = frame.shading_program(batch.program, sun=self.receives_sun)
         program = resources.program(program_name)
         call = DrawCall(program=program, state=batch.state, depth=depth, instances=count)
         call.phase = batch.phase

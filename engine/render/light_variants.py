@@ -22,7 +22,8 @@ class LightVariants:
         self._variants: dict[str, str | None] = {}
 
     def program_name(self, resources: ResourceManager, name: str, light_count: int) -> str:
-        """The program to draw ``name``'s material with when the frame has ``light_count``."""
+        """The program to draw ``name``'s material with when the frame has ``light_count``
+        point lights (the variants light the sun too, include/sun.glsl)."""
         if light_count != 1:
             return name
         if name not in self._variants:

@@ -68,7 +68,7 @@ class ReflectiveWaterPass(PreparedPass):
         self._variants = LightVariants()
 
     def draws(self, frame: Frame) -> list[DrawCall]:
-        if frame.view_name.startswith(REFLECTION_PREFIX):
+        if frame.view_name.startswith(REFLECTION_PREFIX) or frame.shadow_caster:
             return []  # a water's mirrored view draws no translucent phase: nothing to prepare
         eye = frame.camera_position
         calls: list[DrawCall] = []
@@ -92,8 +92,16 @@ class ReflectiveWaterPass(PreparedPass):
             }
             name = self._variants.program_name(resources, material.program, lights)
             name = with_features(name, reflection is not None, water.fresnel, shore)
+            name = frame.shading_program(material.program, name, sun=True)
             prepared = prepare_draw(
-                frame, transform, mesh, material, frame.lights, uniforms, program_name=name
+                frame,
+                transform,
+                mesh,
+                material,
+                frame.lights,
+                uniforms,
+                program_name=name,
+                sun=True,
             )
             call = WaterDraw(**{f.name: getattr(prepared, f.name) for f in fields(DrawCall)})
             call.depth_key = depth if shore else None
