@@ -754,3 +754,94 @@ class ReloadErrors:
 
     messages: list[str] = field(default_factory=list)
     revision: int = 0
+
+
+# ---- colliders, characters and bodies (engine.physics) ----------------------------------
+
+ColliderShape: TypeAlias = Literal["sphere", "box", "capsule", "mesh"]
+LayerName = Annotated[str, Text(pattern=IDENTIFIER, pattern_words="a layer name")]
+Length = Annotated[float, Range(0.0, 1e9)]
+
+
+@dataclass(eq=False)
+class Collider(Watched):
+    """A shape that touches others: contact events, or a trigger's enter and exit events.
+
+    Sizes are in the entity's own units, so its transform's scale applies; a size left at
+    0 is fitted to the entity's mesh bounds (a box its bounds, a sphere their largest
+    half-extent, a capsule stands along its Y), and the shape then centres on the bounds.
+    ``offset`` moves the shape from there (or from the origin) in the entity's space. A
+    ``mesh`` collider is the mesh's own triangles (a heightmap's too). Two colliders meet
+    only where each one's ``mask`` holds the other's ``layer`` (an empty mask: every layer).
+    """
+
+    scene_requires: ClassVar[tuple[str, ...]] = ("transform",)
+
+    shape: Annotated[ColliderShape, Doc("sphere, box, capsule or mesh")] = "box"
+    size: Annotated[
+        ArrayField, Vector(3, 0.0, 1e9), Doc("box: edge lengths; [0, 0, 0] fits the mesh")
+    ] = field(default_factory=_zeros3)
+    radius: Annotated[Length, Doc("sphere, capsule; 0 fits the mesh")] = 0.0
+    height: Annotated[Length, Doc("capsule: end to end along its Y, caps included; 0 fits")] = 0.0
+    offset: Annotated[ArrayField, Vector(3), Doc("from the entity (or the bounds' centre)")] = (
+        field(default_factory=_zeros3)
+    )
+    trigger: Annotated[bool, Doc("reports enter and exit, never blocks")] = False
+    layer: LayerName = "default"
+    mask: Annotated[list[LayerName], Doc("the layers it meets; empty: all")] = field(
+        default_factory=list
+    )
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name in ("size", "offset"):
+            value = _vec3(value)
+        super().__setattr__(name, value)
+
+
+@dataclass
+class Character:
+    """A capsule a game walks by a desired direction: it slides along walls, climbs
+    steps up to ``step_height``, will not walk up slopes steeper than ``max_slope``
+    degrees, falls by ``gravity`` and jumps at ``jump_speed``. The entity's transform
+    position is the character's feet; what to do is :class:`CharacterMotion`."""
+
+    scene_requires: ClassVar[tuple[str, ...]] = ("transform",)
+
+    radius: Annotated[float, Range(above=0.0)] = 0.5
+    height: Annotated[float, Range(above=0.0), Doc("feet to head, at least 2 radii")] = 1.8
+    step_height: Annotated[Length, Doc("the highest ledge it walks up")] = 0.4
+    max_slope: Annotated[float, Range(0.0, 90.0), Doc("degrees; steeper ground blocks")] = 45.0
+    speed: Annotated[Length, Doc("units a second at a full move")] = 5.0
+    jump_speed: Annotated[Length, Doc("units a second upwards at a jump")] = 6.0
+    gravity: Annotated[float, Range(-1e9, 1e9), Doc("units a second squared, downwards")] = 20.0
+
+
+@dataclass
+class CharacterMotion:
+    """What a game asks of its character this step, and what the controller found.
+
+    ``move`` is a direction in the ground plane (its y is ignored) whose length, up to 1,
+    scales the character's speed; ``jump`` jumps once if it stands on the ground. The
+    controller writes ``velocity`` (what it moved at), ``grounded`` and ``ground_normal``.
+    Not part of the scene format: the engine adds one to every character.
+    """
+
+    move: np.ndarray = field(default_factory=_zeros3)
+    jump: bool = False
+    velocity: np.ndarray = field(default_factory=_zeros3)
+    grounded: bool = False
+    ground_normal: np.ndarray = field(default_factory=lambda: _vec3((0.0, 1.0, 0.0)))
+
+
+@dataclass
+class RigidBody:
+    """A body the physics engine (pybullet, the ``physics`` extra) moves: it falls,
+    bounces and rests on the colliders and the terrain. ``mass`` 0 never moves;
+    ``kinematic`` follows the entity's transform and pushes others."""
+
+    scene_requires: ClassVar[tuple[str, ...]] = ("transform", "collider")
+
+    mass: Annotated[Length, Doc("0: static")] = 1.0
+    friction: Annotated[float, Range(0.0, 100.0)] = 0.5
+    restitution: Annotated[float, Range(0.0, 1.0), Doc("bounciness")] = 0.0
+    kinematic: Annotated[bool, Doc("moved by the game, not by forces")] = False

@@ -25,6 +25,8 @@ import numpy as np
 from engine.components import (
     Antialiasing,
     Camera,
+    Character,
+    Collider,
     Follow,
     Light,
     Material,
@@ -34,6 +36,7 @@ from engine.components import (
     PassSettings,
     ReflectionProbe,
     Reflective,
+    RigidBody,
     ScreenImage,
     ScreenText,
     Skybox,
@@ -437,6 +440,15 @@ def _check_camera(values: dict[str, Any]) -> None:
         )
 
 
+def _check_character(values: dict[str, Any]) -> None:
+    if values["height"] < 2.0 * values["radius"]:
+        raise Invalid(
+            f"a height of at least twice the radius ({2.0 * values['radius']})",
+            values["height"],
+            subpath=("height",),
+        )
+
+
 COMPONENT_SPECS: tuple[ComponentSpec, ...] = (
     component_spec(
         "transform",
@@ -516,6 +528,22 @@ COMPONENT_SPECS: tuple[ComponentSpec, ...] = (
         "image",
         ScreenImage,
         doc="an image over the picture (an icon): anchored, sized in points, drawn by hud",
+    ),
+    component_spec(
+        "collider",
+        Collider,
+        doc="a shape that touches others: contacts, or a trigger's enter and exit events",
+    ),
+    component_spec(
+        "character",
+        Character,
+        check=_check_character,
+        doc="a capsule walked by the game: slides, climbs steps, falls and jumps",
+    ),
+    component_spec(
+        "rigid_body",
+        RigidBody,
+        doc="a body pybullet moves (the physics extra): falls, bounces, rests",
     ),
     component_spec(
         "pass_settings",
