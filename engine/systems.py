@@ -186,9 +186,13 @@ def engine_systems(
     from engine.follow_camera import FollowCameraSystem
     from engine.hierarchy import HierarchySystem
     from engine.model_system import ModelSystem, SwaySystem
+    from engine.physics.systems import CharacterSystem, CollisionSystem
 
     return [
         (ModelSystem(world, resources), band_priority("input", 1)),
+        # Physics closes the fixed step, after the game's fixed systems said where to go.
+        (CharacterSystem(world, resources), band_priority("fixed_update", LAST)),
+        (CollisionSystem(world, resources), band_priority("fixed_update", LAST + 2)),
         (SwaySystem(world), band_priority("update", 0)),
         (FollowCameraSystem(world, resources), band_priority("late_update", LAST)),
         (HierarchySystem(world), band_priority("before_render", LAST)),
@@ -201,8 +205,17 @@ def engine_system_classes() -> tuple[type, ...]:
     from engine.follow_camera import FollowCameraSystem
     from engine.hierarchy import HierarchySystem
     from engine.model_system import ModelSystem, SwaySystem
+    from engine.physics.systems import CharacterSystem, CollisionSystem
 
-    return (FlyCameraController, ModelSystem, SwaySystem, FollowCameraSystem, HierarchySystem)
+    return (
+        FlyCameraController,
+        ModelSystem,
+        CharacterSystem,
+        CollisionSystem,
+        SwaySystem,
+        FollowCameraSystem,
+        HierarchySystem,
+    )
 
 
 def scene_systems(

@@ -1,0 +1,29 @@
+"""Colliders, triggers and a character controller, in numpy; rigid bodies through pybullet.
+
+The scene says ``collider = {...}``, ``character = {...}`` and ``rigid_body = {...}``
+(:mod:`engine.components`); the engine's physics systems (:mod:`.systems`) run them at
+the end of ``fixed_update`` and send :mod:`.events` through ``ctx.events``.
+"""
+
+from __future__ import annotations
+
+from engine.physics.events import (
+    CollisionEnded,
+    CollisionStarted,
+    CollisionStay,
+    TriggerEntered,
+    TriggerExited,
+    TriggerStayed,
+)
+from engine.physics.scene import PhysicsScene, physics_scene
+
+__all__ = [
+    "CollisionEnded",
+    "CollisionStarted",
+    "CollisionStay",
+    "PhysicsScene",
+    "TriggerEntered",
+    "TriggerExited",
+    "TriggerStayed",
+    "physics_scene",
+]

@@ -1,0 +1,290 @@
+"""A world's colliders, broad phase and contacts, kept on the world between steps.
+
+:func:`physics_scene` makes one per world (in ``world.__dict__``, never in this module).
+Each :meth:`PhysicsScene.step` follows the world: a structural change (colliders or
+transforms added or removed, a collider's field assigned) gathers the colliders again;
+otherwise only the rows the transform store stamped since the last step are placed
+again and handed to the broad phase as movers. The narrow phase then tests the pairs
+that involve a mover (pairs of resting colliders keep last step's answer), and the
+difference from last step's contacts becomes the events.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from engine.components import Collider, Transform
+from engine.physics.broadphase import GridBroadPhase, split_keys
+from engine.physics.contacts import pair_contacts
+from engine.physics.events import (
+    CollisionEnded,
+    CollisionStarted,
+    CollisionStay,
+    TriggerEntered,
+    TriggerExited,
+    TriggerStayed,
+)
+from engine.physics.narrow import CONTACT_FIELDS, Contacts
+from engine.physics.shapes import ColliderSet, Layers, Shapes, collect, place
+from engine.queries.geometry import GeometrySource
+from engine.queries.raycast import ray_scene
+from engine.world import World
+
+_KEY = "_physics_scene"
+
+
+class _Changes(dict[int, object]):
+    """Colliders assigned to since the last step (equal only to itself, as raycasts' is)."""
+
+    def __eq__(self, other: object) -> bool:
+        return self is other
+
+    __hash__ = None
+
+
+@dataclass
+class StepContacts:
+    """The touching pairs of one step, entities (``a`` < ``b`` by collider row) and how."""
+
+    a: np.ndarray
+    b: np.ndarray
+    normal: np.ndarray
+    depth: np.ndarray
+    trigger: np.ndarray  # either member is a trigger
+    a_is_trigger: np.ndarray
+
+
+def physics_scene(world: World) -> PhysicsScene:
+    scene = world.__dict__.get(_KEY)
+    if scene is None:
+        scene = world.__dict__[_KEY] = PhysicsScene(world)
+    return scene
+
+
+class PhysicsScene:
+    """Colliders of one world as arrays, their broad phase, and last step's contacts."""
+
+    def __init__(self, world: World) -> None:
+        self.world = world
+        self.layers = Layers()
+        self.colliders = ColliderSet()
+        self.broad = GridBroadPhase()
+        self.source: GeometrySource | None = None
+        self._seen: tuple[object, ...] = ()
+        self._tick = -1
+        self._changes = _Changes()
+        self._watched: dict[int, Collider] = {}
+        self._moved_ever = np.zeros(0, dtype=bool)  # per row: reported in pairs
+        self._pairs = np.zeros(0, dtype=np.int64)  # last step's touching pair keys (entities)
+        self._resting: tuple[np.ndarray, Contacts] | None = None  # pair keys (rows), answers
+        empty = np.zeros(0, dtype=np.int64)
+        self.contacts = StepContacts(
+            empty, empty, np.zeros((0, 3)), np.zeros(0), np.zeros(0, bool), np.zeros(0, bool)
+        )
+
+    # ---- following the world -------------------------------------------------------------
+
+    def refresh(self) -> np.ndarray:
+        """Bring the colliders up to date; return the rows that moved (all, when regathered)."""
+        return self._refresh()[0]
+
+    def _refresh(self) -> tuple[np.ndarray, bool]:
+        """The rows that moved and whether the colliders were gathered again."""
+        world = self.world
+        store = world.transforms
+        store.follow(world.component_list(Transform))
+        store.sync()
+        seen = (world.component_list(Collider), world.component_list(Transform))
+        structural = any(a is not b for a, b in zip(seen, self._seen, strict=False)) or not (
+            self._seen
+        )
+        if structural or self._changes:
+            first = not self._seen
+            self._seen = seen
+            self._changes.clear()
+            self._gather(first)
+            self._tick = store.tick
+            return np.arange(len(self.colliders)), True
+        if store.tick == self._tick:
+            return np.zeros(0, dtype=np.int64), False
+        moved = np.flatnonzero(store.versions[self.colliders.rows] > self._tick)
+        self._tick = store.tick
+        place(self.colliders, world, moved)
+        return moved, False
+
+    def _gather(self, first: bool) -> None:
+        old = self.colliders
+        source = self.source
+        if source is None:
+            source = ray_scene(self.world).source
+        self.colliders = collect(self.world, self.layers, ray_scene(self.world).cache, source)
+        self._watch()
+        new = self.colliders
+        moved_ever = np.full(len(new), not first)
+        if len(old) and len(new):  # colliders that were there keep what they were
+            known = dict(zip(old.entity.tolist(), self._moved_ever.tolist(), strict=True))
+            moved_ever = np.array(
+                [known.get(e, not first) for e in new.entity.tolist()], dtype=bool
+            )
+        self._moved_ever = moved_ever
+        self.broad.build(new.lows, new.highs)
+        self._resting = None
+
+    def _watch(self) -> None:
+        current = {id(c): c for c in self.colliders.colliders}
+        for key, collider in self._watched.items():
+            if key not in current:
+                watchers = collider.__dict__.get("_watchers", [])
+                if self._changes in watchers:
+                    watchers.remove(self._changes)
+        for key, collider in current.items():
+            if key not in self._watched:
+                collider.__dict__.setdefault("_watchers", []).append(self._changes)
+        self._watched = current
+
+    # ---- one step --------------------------------------------------------------------------
+
+    def step(self) -> StepContacts:
+        """Find this step's touching pairs (see the module's rules)."""
+        moved, gathered = self._refresh()
+        found = self.colliders
+        if gathered:  # the broad phase was built from these boxes
+            moved = np.zeros(0, dtype=np.int64)
+        self._moved_ever[moved] = True
+        self._forget_answers(moved)
+        keys = self.broad.update(moved, found.lows[moved], found.highs[moved])
+        keys = keys[self._meets(keys)]
+        mover = self.broad.moving
+        a, b = split_keys(keys)
+        live = mover[a] | mover[b]
+        contacts = self._resting_contacts(keys[~live])
+        tested = self._test(keys[live])
+        keys = np.concatenate([contacts[0], tested[0]])
+        answers = [contacts[1], tested[1]]
+        normal = np.concatenate([x.normal for x in answers])
+        depth = np.concatenate([x.depth for x in answers])
+        overlap = np.concatenate([x.overlap for x in answers])
+        a, b = split_keys(keys)
+        keep = overlap & (self._moved_ever[a] | self._moved_ever[b])
+        a, b = a[keep], b[keep]
+        self.contacts = StepContacts(
+            found.entity[a],
+            found.entity[b],
+            normal[keep],
+            depth[keep],
+            found.trigger[a] | found.trigger[b],
+            found.trigger[a],
+        )
+        return self.contacts
+
+    def _forget_answers(self, moved: np.ndarray) -> None:
+        """Kept answers for pairs of resting colliders are stale once either one moved."""
+        if self._resting is None or moved.size == 0:
+            return
+        keys, answers = self._resting
+        a, b = split_keys(keys)
+        stale = np.zeros(len(self.colliders), dtype=bool)
+        stale[moved] = True
+        keep = ~(stale[a] | stale[b])
+        self._resting = (keys[keep], answers.take(keep))
+
+    def _meets(self, keys: np.ndarray) -> np.ndarray:
+        a, b = split_keys(keys)
+        c = self.colliders
+        both_triggers = c.trigger[a] & c.trigger[b]
+        return ((c.mask[a] & c.layer[b]) != 0) & ((c.mask[b] & c.layer[a]) != 0) & ~both_triggers
+
+    def _resting_contacts(self, keys: np.ndarray) -> tuple[np.ndarray, Contacts]:
+        """Answers for pairs of resting colliders: kept from when they were first tested."""
+        cached = self._resting
+        if cached is not None and np.array_equal(cached[0], keys):
+            return cached
+        if cached is not None:
+            known = np.isin(keys, cached[0], assume_unique=True)
+        else:
+            known = np.zeros(len(keys), dtype=bool)
+        fresh_keys, fresh = self._test(keys[~known])
+        if cached is not None and known.any():
+            at = np.searchsorted(cached[0], keys[known])
+            old = cached[1]
+            merged = Contacts.empty(len(keys))
+            for name in CONTACT_FIELDS:
+                getattr(merged, name)[known] = getattr(old, name)[at]
+                getattr(merged, name)[~known] = getattr(fresh, name)
+            self._resting = (keys, merged)
+        else:
+            self._resting = (fresh_keys, fresh)
+        return self._resting
+
+    def _test(self, keys: np.ndarray) -> tuple[np.ndarray, Contacts]:
+        found = self.colliders
+        a, b = split_keys(keys)
+        world = found.world
+        lows = np.stack([found.lows[a], found.lows[b]])
+        highs = np.stack([found.highs[a], found.highs[b]])
+        return keys, pair_contacts(world.take(a), world.take(b), found.geometries, lows, highs)
+
+    # ---- questions a controller asks ---------------------------------------------------------
+
+    def touching(
+        self,
+        probe: Shapes,
+        low: np.ndarray,
+        high: np.ndarray,
+        layer: int,
+        mask: int,
+        skip: int | None = None,
+    ) -> tuple[np.ndarray, Contacts]:
+        """Solid colliders a probe shape (one row) overlaps: their rows and the contacts,
+        normals from the probe to them."""
+        found = self.colliders
+        rows = self.broad.query(low, high)
+        rows = rows[~found.trigger[rows]]
+        rows = rows[((found.mask[rows] & layer) != 0) & ((found.layer[rows] & mask) != 0)]
+        if skip is not None:
+            rows = rows[found.entity[rows] != skip]
+        if rows.size == 0:
+            return rows, Contacts.empty(0)
+        first = probe.take(np.zeros(rows.size, dtype=np.int64))
+        lows = np.stack([np.tile(low, (rows.size, 1)), found.lows[rows]])
+        highs = np.stack([np.tile(high, (rows.size, 1)), found.highs[rows]])
+        found_contacts = pair_contacts(first, found.world.take(rows), found.geometries, lows, highs)
+        hit = found_contacts.overlap
+        return rows[hit], found_contacts.take(hit)
+
+
+Pairs = dict[tuple[int, int], tuple[int, int, bool]]  # (low, high) -> (first, other, trigger)
+
+
+def contact_events(before: Pairs, now: StepContacts, send: Callable[[Any], None]) -> Pairs:
+    """Send the events of the change from last step's pairs to ``now``'s; return ``now``'s
+    pairs for the next step."""
+    pairs: Pairs = {}
+    rows = zip(
+        now.a.tolist(),
+        now.b.tolist(),
+        now.normal,
+        now.depth.tolist(),
+        now.trigger.tolist(),
+        now.a_is_trigger.tolist(),
+        strict=True,
+    )
+    for a, b, normal, depth, trigger, a_is_trigger in rows:
+        key = (a, b) if a < b else (b, a)
+        new = key not in before
+        if trigger:
+            first, second = (a, b) if a_is_trigger else (b, a)
+            pairs[key] = (first, second, True)
+            send(TriggerEntered(first, second) if new else TriggerStayed(first, second))
+        else:
+            pairs[key] = (a, b, False)
+            kind = CollisionStarted if new else CollisionStay
+            send(kind(a, b, normal.copy(), depth))
+    for key, (first, second, trigger) in before.items():
+        if key not in pairs:
+            send(TriggerExited(first, second) if trigger else CollisionEnded(first, second))
+    return pairs
