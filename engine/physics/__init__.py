@@ -9,9 +9,11 @@ from __future__ import annotations
 
 from engine.physics.events import (
     CollisionEnded,
+    CollisionEvent,
     CollisionStarted,
     CollisionStay,
     TriggerEntered,
+    TriggerEvent,
     TriggerExited,
     TriggerStayed,
 )
@@ -19,10 +21,12 @@ from engine.physics.scene import PhysicsScene, physics_scene
 
 __all__ = [
     "CollisionEnded",
+    "CollisionEvent",
     "CollisionStarted",
     "CollisionStay",
     "PhysicsScene",
     "TriggerEntered",
+    "TriggerEvent",
     "TriggerExited",
     "TriggerStayed",
     "physics_scene",

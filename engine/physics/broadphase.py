@@ -67,13 +67,12 @@ class GridBroadPhase:
         keys, boxes, big = self._entries(everything)
         order = np.argsort(keys, kind="stable")
         self._keys, self._boxes, self._big = keys[order], boxes[order], big
-        pairs = self._pairs_within(self._keys, self._boxes)
-        pairs = np.union1d(pairs, self._against_all(big, everything))
-        self._resting_pairs = pairs
+        pairs = [self._pairs_within(self._keys, self._boxes), self._against_all(big, everything)]
+        self._resting_pairs = np.unique(np.concatenate(pairs))
 
     def update(self, moved: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> np.ndarray:
         """Take the new boxes of the ``moved`` indices; return every overlapping pair's key
-        (:func:`pair_keys`), sorted."""
+        (:func:`pair_keys`), each once: the resting pairs sorted, then the moving ones."""
         moved = np.asarray(moved, dtype=np.int64)
         if moved.size:
             self.lows[moved] = lows
@@ -85,14 +84,8 @@ class GridBroadPhase:
                     self.build(self.lows, self.highs)
                     return self._resting_pairs
                 self._forget_resting(fresh)
-        return np.union1d(self._resting_pairs, self._moving_pairs())
-
-    def query(self, low: np.ndarray, high: np.ndarray) -> np.ndarray:
-        """Every box overlapping one box (a character's sweep), by a test against all."""
-        ok = np.ones(len(self), dtype=bool)
-        for axis in range(3):
-            ok &= (self.lows[:, axis] <= high[axis]) & (low[axis] <= self.highs[:, axis])
-        return np.flatnonzero(ok)
+        # Disjoint: a moving pair has a mover in it, a resting pair none.
+        return np.concatenate([self._resting_pairs, self._moving_pairs()])
 
     # ---- inside ------------------------------------------------------------------------
 
@@ -176,5 +169,6 @@ class GridBroadPhase:
         return self._checked(i, j)
 
     def _checked(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        """Keys of the pairs whose boxes overlap (repeats kept: the caller merges them)."""
         keep = (i != j) & boxes_overlap(self.lows, self.highs, i, j)
-        return np.unique(pair_keys(i[keep], j[keep]))
+        return pair_keys(i[keep], j[keep])

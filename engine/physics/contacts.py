@@ -1,9 +1,8 @@
 """The narrow phase for pairs of collider rows: each kind of pair to its exact test.
 
-Pairs come as two :class:`~engine.physics.shapes.Shapes`, the first and the second
-member of every pair, row for row; they are sorted by the kinds they join (round, box,
-mesh), each group is tested in one call of :mod:`engine.physics.narrow`, and the normals
-of pairs tested the other way round are turned back. A mesh pair is tested against the
+Pairs come as rows of two :class:`~engine.physics.shapes.Shapes`, ordered by kind
+(round, box, mesh) so that each kind of pair is one group, tested in one call of
+:mod:`engine.physics.narrow`. A mesh pair is tested against the
 mesh's triangles near the other shape, and answers with its deepest triangle. Two mesh
 colliders never meet (neither is meant to move).
 """
@@ -23,54 +22,48 @@ from engine.queries.geometry import Geometry
 
 def pair_contacts(
     first: Shapes,
+    ia: np.ndarray,
     second: Shapes,
+    ib: np.ndarray,
     geometries: Sequence[Geometry | None],
-    lows: np.ndarray,
-    highs: np.ndarray,
+    first_lows: np.ndarray,
+    first_highs: np.ndarray,
 ) -> Contacts:
-    """Contacts of pairs (first[k], second[k]); ``lows``/``highs`` are each pair's first
-    and second world boxes stacked ((2, n, 3)), to find a mesh's nearby triangles."""
-    count = len(first.kind)
-    out = Contacts.empty(count)
-    swap = first.kind > second.kind
-    a = _merge(first, second, swap)
-    b = _merge(second, first, swap)
-    low_a = np.where(swap[:, None], lows[1], lows[0])
-    high_a = np.where(swap[:, None], highs[1], highs[0])
-    for kind_a, kind_b in ((ROUND, ROUND), (ROUND, BOX), (BOX, BOX), (ROUND, MESH), (BOX, MESH)):
-        rows = np.flatnonzero((a.kind == kind_a) & (b.kind == kind_b))
+    """Contacts of pairs (``first`` row ``ia[k]``, ``second`` row ``ib[k]``); the first's
+    kind is never above the second's (round, box, mesh: the caller orders each pair), and
+    ``first_lows``/``first_highs`` are the first rows' world boxes (to find a mesh's
+    triangles near them). Each group gathers only the fields its test reads."""
+    out = Contacts.empty(len(ia))
+    kind_a, kind_b = first.kind[ia], second.kind[ib]
+    for group in ((ROUND, ROUND), (ROUND, BOX), (BOX, BOX), (ROUND, MESH), (BOX, MESH)):
+        rows = np.flatnonzero((kind_a == group[0]) & (kind_b == group[1]))
         if rows.size == 0:
             continue
-        sa, sb = a.take(rows), b.take(rows)
-        if kind_b == MESH:
-            found = _against_mesh(sa, sb, geometries, low_a[rows], high_a[rows])
+        i, j = ia[rows], ib[rows]
+        if group[1] == MESH:
+            found = _against_mesh(
+                first.take(i), second.take(j), geometries, first_lows[i], first_highs[i]
+            )
         else:
-            found = _test(kind_a, kind_b, sa, sb)
+            found = _test(group, first, i, second, j)
         for name in CONTACT_FIELDS:
             getattr(out, name)[rows] = getattr(found, name)
-    out.normal[swap] *= -1.0
-    out.surface[swap] = out.normal[swap]  # the first shape's own face is not kept
-    out.overlap &= (first.kind != NONE) & (second.kind != NONE)
+    out.overlap &= (kind_a != NONE) & (kind_b != NONE)
     return out
 
 
-def _merge(x: Shapes, y: Shapes, use_y: np.ndarray) -> Shapes:
-    """Row k from ``y`` where ``use_y[k]``, else from ``x``."""
-    fields = {}
-    for name in ("kind", "centre", "rotation", "half", "seg_a", "seg_b", "radius", "matrix"):
-        xs, ys = getattr(x, name), getattr(y, name)
-        pick = use_y.reshape((-1,) + (1,) * (xs.ndim - 1))
-        fields[name] = np.where(pick, ys, xs)
-    fields["geometry"] = np.where(use_y, y.geometry, x.geometry)
-    return Shapes(**fields)
-
-
-def _test(kind_a: int, kind_b: int, a: Shapes, b: Shapes) -> Contacts:
-    if kind_a == ROUND and kind_b == ROUND:
-        return narrow.round_against_round(a.seg_a, a.seg_b, a.radius, b.seg_a, b.seg_b, b.radius)
-    if kind_a == ROUND:
-        return narrow.round_against_box(a.seg_a, a.seg_b, a.radius, b.centre, b.rotation, b.half)
-    return narrow.box_against_box(a.centre, a.rotation, a.half, b.centre, b.rotation, b.half)
+def _test(group: tuple[int, int], a: Shapes, i: np.ndarray, b: Shapes, j: np.ndarray) -> Contacts:
+    if group == (ROUND, ROUND):
+        return narrow.round_against_round(
+            a.seg_a[i], a.seg_b[i], a.radius[i], b.seg_a[j], b.seg_b[j], b.radius[j]
+        )
+    if group == (ROUND, BOX):
+        return narrow.round_against_box(
+            a.seg_a[i], a.seg_b[i], a.radius[i], b.centre[j], b.rotation[j], b.half[j]
+        )
+    return narrow.box_against_box(
+        a.centre[i], a.rotation[i], a.half[i], b.centre[j], b.rotation[j], b.half[j]
+    )
 
 
 def _against_mesh(

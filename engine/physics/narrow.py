@@ -2,12 +2,13 @@
 
 Spheres and capsules are both a segment with a radius (a sphere's segment is a point),
 so every pair reduces to four questions: segment against segment (closed form), segment
-against an oriented box and segment against a triangle (the distance from a point moving
-along a segment to a convex set is convex in its parameter, so a golden-section search
-finds the nearest pair to within ``GOLDEN_STEPS``' precision), and box against box or
-triangle (separating axes). Each gives whether the pair overlaps and, for the character
-controller and contact events, the normal from the first shape to the second and how
-deep they overlap.
+against an oriented box (exact: in the box's own space the squared distance is a
+piecewise quadratic of the segment's parameter), segment against a triangle (the
+distance from a point moving along a segment to a convex set is convex in its parameter,
+so a golden-section search finds the nearest pair to within ``GOLDEN_STEPS``' precision),
+and box against box or triangle (separating axes). Each gives whether the pair
+overlaps and, for the character controller and contact events, the normal from the first
+shape to the second and how deep they overlap.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import numpy as np
 
 from engine.queries.triangles import cross
 
-GOLDEN_STEPS = 40  # 0.618**40 ~ 4e-9 of a segment's length
+GOLDEN_STEPS = 32  # 0.618**32 ~ 2e-7 of a segment's length
 _INV_PHI = (np.sqrt(5.0) - 1.0) / 2.0
 _EPS = 1e-12
 _UP = np.array([0.0, 1.0, 0.0])
@@ -125,30 +126,79 @@ def closest_on_triangles(
     return best
 
 
-def _golden(a: np.ndarray, b: np.ndarray, nearest: object) -> tuple[np.ndarray, np.ndarray]:
+class _Set:
+    """A convex set per pair whose nearest point a search asks for (triangles)."""
+
+    def __init__(self, kind: str, *arrays: np.ndarray) -> None:
+        self.kind, self.arrays = kind, arrays
+
+    def of(self, rows: np.ndarray) -> _Set:
+        return _Set(self.kind, *(x[rows] for x in self.arrays))
+
+    def __call__(self, points: np.ndarray) -> np.ndarray:
+        v0, v1, v2 = self.arrays
+        return closest_on_triangles(points, v0, v1, v2)
+
+
+def _golden(a: np.ndarray, b: np.ndarray, nearest: _Set) -> tuple[np.ndarray, np.ndarray]:
     """The point of segment ``a b`` nearest a convex set, and the set's point nearest it:
-    ``nearest(points)`` gives the set's nearest point to each."""
-    assert callable(nearest)
+    ``nearest(points)`` gives the set's nearest point to each. Segments that are points
+    (spheres) are answered without a search."""
     d = b - a
+    long = dot(d, d) > _EPS
+    if not long.all():
+        p, q = a.copy(), nearest(a)
+        if long.any():
+            rows = np.flatnonzero(long)
+            p[rows], q[rows] = _golden(a[rows], b[rows], nearest.of(rows))
+        return p, q
     low, high = np.zeros(len(a)), np.ones(len(a))
 
     def distance(t: np.ndarray) -> np.ndarray:
-        p = a + d * t[:, None]
-        q = nearest(p)
-        return dot(p - q, p - q)
+        x = a + d * t[:, None]
+        gap = x - nearest(x)
+        return dot(gap, gap)
 
-    x1 = high - _INV_PHI * (high - low)
-    x2 = low + _INV_PHI * (high - low)
-    f1, f2 = distance(x1), distance(x2)
     for _ in range(GOLDEN_STEPS):
-        left = f1 <= f2  # the minimum lies in [low, x2]
+        x1 = high - _INV_PHI * (high - low)
+        x2 = low + _INV_PHI * (high - low)
+        left = distance(x1) <= distance(x2)  # the minimum lies in [low, x2]
         high = np.where(left, x2, high)
         low = np.where(left, low, x1)
-        x1, x2 = high - _INV_PHI * (high - low), low + _INV_PHI * (high - low)
-        f1, f2 = distance(x1), distance(x2)
-    t = (low + high) / 2.0
-    p = a + d * t[:, None]
+    p = a + d * ((low + high) / 2.0)[:, None]
     return p, nearest(p)
+
+
+def segment_box_parameter(a: np.ndarray, d: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """Where along each segment ``a + t d`` (t in 0..1) it comes nearest its box
+    (-half..half, the box's own space), exactly.
+
+    The squared distance to a box is a sum, over the axes the point lies outside, of
+    squares of linear functions of t: between the (at most six) values of t where the
+    point crosses a face plane it is one convex quadratic, whose minimum is closed-form.
+    So the nearest point is among those crossings and each interval's clamped minimum:
+    fifteen candidates a pair, tested at once.
+    """
+    n = len(a)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        crossings = np.concatenate([(-half - a) / d, (half - a) / d], axis=1)
+    crossings = np.where(np.isfinite(crossings), np.clip(crossings, 0.0, 1.0), 0.0)
+    cuts = np.sort(np.concatenate([np.zeros((n, 1)), crossings, np.ones((n, 1))], axis=1), axis=1)
+    middle = (cuts[:, :-1] + cuts[:, 1:]) / 2.0  # (n, 7): one t inside each interval
+    x = a[:, None, :] + d[:, None, :] * middle[:, :, None]
+    bound = half[:, None, :]
+    outside = (x > bound) | (x < -bound)
+    target = np.where(x > bound, bound, -bound)  # the face plane an outside axis is drawn to
+    pull = np.where(outside, d[:, None, :] * (target - a[:, None, :]), 0.0).sum(axis=2)
+    weight = np.where(outside, d[:, None, :] ** 2, 0.0).sum(axis=2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        best = np.where(weight > _EPS, pull / weight, middle)
+    best = np.clip(best, cuts[:, :-1], cuts[:, 1:])
+    candidates = np.concatenate([cuts, best], axis=1)  # (n, 15)
+    x = a[:, None, :] + d[:, None, :] * candidates[:, :, None]
+    gap = x - np.clip(x, -bound, bound)
+    chosen = np.argmin((gap * gap).sum(axis=2), axis=1)
+    return candidates[np.arange(n), chosen]
 
 
 def round_against_round(
@@ -173,10 +223,15 @@ def round_against_box(
     """Spheres and capsules against oriented boxes; a core inside the box is pushed out
     through the nearest face."""
 
-    def nearest(p: np.ndarray) -> np.ndarray:
-        return closest_on_box(p, centre, rotation, half)
-
-    p, q = _golden(a, b, nearest)
+    # In the box's own space the nearest point is a clip: the search costs a few operations.
+    to_world = rotation
+    local_a = np.einsum("nji,nj->ni", rotation, a - centre)
+    local_b = np.einsum("nji,nj->ni", rotation, b - centre)
+    t = segment_box_parameter(local_a, local_b - local_a, half)
+    p = local_a + (local_b - local_a) * t[:, None]
+    q = np.clip(p, -half, half)
+    p = centre + np.einsum("nij,nj->ni", to_world, p)
+    q = centre + np.einsum("nij,nj->ni", to_world, q)
     normal, distance = _unit(q - p)
     surface = _box_face(q, centre, rotation, half, -normal)
     inside = distance <= 1e-9
@@ -214,10 +269,7 @@ def round_against_triangles(
     """Spheres and capsules against triangles; one through a triangle is pushed out to the
     side its middle is on."""
 
-    def nearest(p: np.ndarray) -> np.ndarray:
-        return closest_on_triangles(p, v0, v1, v2)
-
-    p, q = _golden(a, b, nearest)
+    p, q = _golden(a, b, _Set("triangles", v0, v1, v2))
     face, _ = _unit(cross(v1 - v0, v2 - v0))
     side = np.where(dot((a + b) / 2.0 - v0, face) >= 0.0, 1.0, -1.0)
     outward = face * side[:, None]

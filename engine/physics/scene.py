@@ -81,6 +81,9 @@ class PhysicsScene:
         self._moved_ever = np.zeros(0, dtype=bool)  # per row: reported in pairs
         self._pairs = np.zeros(0, dtype=np.int64)  # last step's touching pair keys (entities)
         self._resting: tuple[np.ndarray, Contacts] | None = None  # pair keys (rows), answers
+        self._stepped = False
+        self._pending: list[np.ndarray] = []  # rows refresh() placed since the last step
+        self._pending_gathered = False
         empty = np.zeros(0, dtype=np.int64)
         self.contacts = StepContacts(
             empty, empty, np.zeros((0, 3)), np.zeros(0), np.zeros(0, bool), np.zeros(0, bool)
@@ -89,8 +92,24 @@ class PhysicsScene:
     # ---- following the world -------------------------------------------------------------
 
     def refresh(self) -> np.ndarray:
-        """Bring the colliders up to date; return the rows that moved (all, when regathered)."""
-        return self._refresh()[0]
+        """Bring the colliders' shapes up to date (a controller's questions see them at
+        once); return the rows that moved (all, when regathered). The next :meth:`step`
+        still hands every row that moved since the last step to the broad phase."""
+        moved, gathered = self._refresh()
+        self._pending_gathered |= gathered
+        if not gathered and moved.size:
+            self._pending.append(moved)
+        return moved
+
+    def _since_step(self) -> tuple[np.ndarray, bool]:
+        """Rows moved since the last step (this refresh's and earlier ones') and whether the
+        colliders were gathered again meanwhile (then the broad phase is new anyway)."""
+        moved, gathered = self._refresh()
+        gathered |= self._pending_gathered
+        if not gathered and self._pending:
+            moved = np.unique(np.concatenate([*self._pending, moved]))
+        self._pending, self._pending_gathered = [], False
+        return moved, gathered
 
     def _refresh(self) -> tuple[np.ndarray, bool]:
         """The rows that moved and whether the colliders were gathered again."""
@@ -150,12 +169,15 @@ class PhysicsScene:
 
     def step(self) -> StepContacts:
         """Find this step's touching pairs (see the module's rules)."""
-        moved, gathered = self._refresh()
+        moved, gathered = self._since_step()
+        if moved.size == 0 and not gathered and self._stepped:
+            return self.contacts  # nothing moved: last step's contacts stand
+        self._stepped = True
         found = self.colliders
         if gathered:  # the broad phase was built from these boxes
             moved = np.zeros(0, dtype=np.int64)
         self._moved_ever[moved] = True
-        self._forget_answers(moved)
+        self._forget_answers(moved[~self.broad.moving[moved]])
         keys = self.broad.update(moved, found.lows[moved], found.highs[moved])
         keys = keys[self._meets(keys)]
         mover = self.broad.moving
@@ -182,7 +204,8 @@ class PhysicsScene:
         return self.contacts
 
     def _forget_answers(self, moved: np.ndarray) -> None:
-        """Kept answers for pairs of resting colliders are stale once either one moved."""
+        """Kept answers for pairs of resting colliders are stale once either one moved
+        (only rows that start moving can have any: a moving row's pairs are never kept)."""
         if self._resting is None or moved.size == 0:
             return
         keys, answers = self._resting
@@ -223,10 +246,14 @@ class PhysicsScene:
     def _test(self, keys: np.ndarray) -> tuple[np.ndarray, Contacts]:
         found = self.colliders
         a, b = split_keys(keys)
-        world = found.world
-        lows = np.stack([found.lows[a], found.lows[b]])
-        highs = np.stack([found.highs[a], found.highs[b]])
-        return keys, pair_contacts(world.take(a), world.take(b), found.geometries, lows, highs)
+        kind = found.world.kind
+        swap = kind[a] > kind[b]  # the lower kind first, as pair_contacts asks
+        ia, ib = np.where(swap, b, a), np.where(swap, a, b)
+        shapes = found.world
+        answers = pair_contacts(shapes, ia, shapes, ib, found.geometries, found.lows, found.highs)
+        answers.normal[swap] *= -1.0  # from a to b again
+        answers.surface[swap] = answers.normal[swap]  # a's own face is not known
+        return keys, answers
 
     # ---- questions a controller asks ---------------------------------------------------------
 
@@ -242,19 +269,29 @@ class PhysicsScene:
         """Solid colliders a probe shape (one row) overlaps: their rows and the contacts,
         normals from the probe to them."""
         found = self.colliders
-        rows = self.broad.query(low, high)
+        rows = _overlapping(found.lows, found.highs, low, high)
         rows = rows[~found.trigger[rows]]
         rows = rows[((found.mask[rows] & layer) != 0) & ((found.layer[rows] & mask) != 0)]
         if skip is not None:
             rows = rows[found.entity[rows] != skip]
         if rows.size == 0:
             return rows, Contacts.empty(0)
-        first = probe.take(np.zeros(rows.size, dtype=np.int64))
-        lows = np.stack([np.tile(low, (rows.size, 1)), found.lows[rows]])
-        highs = np.stack([np.tile(high, (rows.size, 1)), found.highs[rows]])
-        found_contacts = pair_contacts(first, found.world.take(rows), found.geometries, lows, highs)
+        first = np.zeros(rows.size, dtype=np.int64)
+        found_contacts = pair_contacts(
+            probe, first, found.world, rows, found.geometries, low[None], high[None]
+        )
         hit = found_contacts.overlap
         return rows[hit], found_contacts.take(hit)
+
+
+def _overlapping(
+    lows: np.ndarray, highs: np.ndarray, low: np.ndarray, high: np.ndarray
+) -> np.ndarray:
+    """Rows whose box overlaps one box: a test against all (a few characters a step)."""
+    ok = np.ones(len(lows), dtype=bool)
+    for axis in range(3):
+        ok &= (lows[:, axis] <= high[axis]) & (low[axis] <= highs[:, axis])
+    return np.flatnonzero(ok)
 
 
 Pairs = dict[tuple[int, int], tuple[int, int, bool]]  # (low, high) -> (first, other, trigger)

@@ -150,7 +150,7 @@ def test_the_broad_phase_finds_every_overlapping_pair_as_boxes_move():
         moved = rng.choice(n, n // 10, replace=False)
         centre[moved] += rng.normal(0, 2, (moved.size, 3))
         got = broad.update(moved, (centre - half)[moved], (centre + half)[moved])
-        assert np.array_equal(got, every_pair())
+        assert np.array_equal(np.sort(got), every_pair())
 
 
 # ---- events through the collision system ---------------------------------------------
@@ -376,3 +376,24 @@ def test_a_large_dt_never_leaves_the_feet_below_the_terrain(world):
         x, y, z = (float(v) for v in feet.position)
         below = float(ground.height(x, z))
         assert np.isnan(below) or y >= below - 1e-4
+
+
+def test_a_character_walking_into_a_trigger_enters_it_though_it_moved_before_the_step(world):
+    ground = terrain(world, FLAT)
+    entity, feet = walker(world)
+    coin = Transform(position=(8.0, 0.5, 5.0))
+    pickup = world.create_entity(coin, Collider(shape="sphere", radius=0.3, trigger=True))
+    ctx = context(world, ground, dt=1 / 30)
+    characters, collisions = CharacterSystem(world), CollisionSystem(world)
+    entered = []
+    for _ in range(40):
+        motion = world.try_component(entity, CharacterMotion)
+        if motion is not None:
+            motion.move = np.array([1.0, 0.0, 0.0], dtype=np.float32)
+        coin.position[1] = 0.5  # the game touches it: a move the controller's refresh sees
+        characters.process(ctx)
+        ctx.commands.apply()
+        collisions.process(ctx)
+        entered += ctx.read(TriggerEntered)
+    assert [(e.trigger, e.other) for e in entered] == [(pickup, entity)]
+    assert world.component(entity, Collider).layer == "character"  # the capsule it was given

@@ -1,0 +1,152 @@
+"""Benchmark colliders: milliseconds per step of the broad and narrow phase.
+
+Prints a table and, with ``--json PATH``, writes the figures; each is the median of
+``--runs`` timed steps (after the untimed first step, which gathers the colliders and
+builds the grid, timed on its own), in one process, for 100, 1,000 and 10,000 colliders
+(1x, 10x, 100x): a third each spheres, boxes and capsules, scattered over a field that
+grows with their number so that each touches about one other, on a floor box they all
+stand on (a big collider outside the grid):
+
+- ``static``: a step in which nothing moved (the answer of the step before is kept);
+- ``10% moving``: every tenth collider moved a little since the last step, so the grid is
+  looked up for the movers and the narrow phase tests the pairs they are in (the Python
+  loop that moves them is timed on its own row: that is the game's cost, not the step's),
+  and the broad phase alone (the grid look-ups, no exact tests) on another;
+- ``baseline``: a hand-written numpy test of every pair's bounding spheres (no grid,
+  candidates only, no exact test), the approach whose cost grows with the square of the
+  count; above ``--baseline-limit`` colliders it is left out.
+
+    python tools/bench_physics.py [--runs 7] [--json out.json] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from engine.components import Collider, Transform  # noqa: E402
+from engine.physics import physics_scene  # noqa: E402
+from engine.world import World  # noqa: E402
+
+COUNTS = (100, 1_000, 10_000)
+SHAPES = ("sphere", "box", "capsule")
+SPACING = 3.0  # field units per collider along a side: about one neighbour touching
+
+
+def median_ms(call: Callable[[], object], runs: int, before: Callable[[], object]) -> float:
+    times = []
+    for _ in range(runs):
+        before()
+        start = time.perf_counter()
+        call()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times) * 1e3
+
+
+def field(world: World, count: int, rng: np.random.Generator) -> list[Transform]:
+    """``count`` colliders over a square field on a floor; their transforms."""
+    side = SPACING * np.sqrt(count)
+    transforms = []
+    for k in range(count):
+        x, z = rng.uniform(0.0, side, 2)
+        transform = Transform(position=(x, 1.0, z), rotation=(0.0, rng.uniform(0, 360), 0.0))
+        shape = SHAPES[k % 3]
+        collider = Collider(shape=shape, size=(2.0, 2.0, 2.0), radius=1.0, height=3.0)
+        world.create_entity(transform, collider)
+        transforms.append(transform)
+    floor = Transform(position=(side / 2, -0.5, side / 2))
+    world.create_entity(floor, Collider(size=(side + 4, 1.0, side + 4)))
+    return transforms
+
+
+def bench(count: int, runs: int, baseline_limit: int) -> dict[str, float]:
+    world = World()
+    try:
+        rng = np.random.default_rng(count)
+        transforms = field(world, count, rng)
+        scene = physics_scene(world)
+        out: dict[str, float] = {}
+        start = time.perf_counter()
+        scene.step()
+        out["first step (gather, build)"] = (time.perf_counter() - start) * 1e3
+        out["static"] = median_ms(scene.step, runs, lambda: None)
+        moving = transforms[::10]
+        offsets = rng.normal(0.0, 0.05, (len(moving), 3))
+
+        def move() -> None:
+            for t, d in zip(moving, offsets, strict=True):
+                t.position += d
+
+        out["10% moving"] = median_ms(scene.step, runs, move)
+        out["10% moving: moving them (Python)"] = median_ms(move, runs, lambda: None)
+        moved: list[np.ndarray] = []
+
+        def move_and_place() -> None:
+            move()
+            moved[:] = [scene.refresh()]  # the store synced, the movers' shapes placed
+
+        def broad() -> None:
+            rows = moved[0]
+            scene.broad.update(rows, scene.colliders.lows[rows], scene.colliders.highs[rows])
+
+        out["10% moving: broad phase alone"] = median_ms(broad, runs, move_and_place)
+        out["contacts per step"] = float(len(scene.step().a))
+        if count <= baseline_limit:
+            out["baseline: all pairs' spheres"] = median_ms(
+                lambda: sphere_pairs(world), runs, lambda: None
+            )
+        return out
+    finally:
+        world.delete()
+
+
+def sphere_pairs(world: World) -> int:
+    """Every pair's bounding spheres in numpy, by rows of the pair matrix."""
+    found = physics_scene(world).colliders
+    centres = (found.lows + found.highs) / 2.0
+    radii = np.linalg.norm(found.highs - found.lows, axis=1) / 2.0
+    total = 0
+    step = max(1, 4_000_000 // max(len(centres), 1))
+    for start in range(0, len(centres), step):
+        part = centres[start : start + step]
+        d = np.linalg.norm(part[:, None, :] - centres[None, :, :], axis=2)
+        total += int((d <= radii[start : start + step, None] + radii[None, :]).sum())
+    return total
+
+
+def table(results: dict[str, dict[str, float]]) -> str:
+    lines = [f"{'colliders':<10} {'measure':<34} {'value':>10}"]
+    for count, figures in results.items():
+        for key, value in figures.items():
+            counted = key.startswith("contacts")
+            shown = f"{value:.0f}" if counted else f"{value:.3f}"
+            lines.append(f"{count:<10} {key:<34} {shown:>10}{'' if counted else ' ms'}")
+    return "\n".join(lines)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=7, help="timed steps per figure")
+    parser.add_argument("--json", type=Path, default=None, metavar="PATH")
+    parser.add_argument("--quick", action="store_true", help="100 and 1,000 colliders only")
+    parser.add_argument("--baseline-limit", type=int, default=10_000)
+    args = parser.parse_args()
+    counts = COUNTS[:2] if args.quick else COUNTS
+    results = {f"{n:,}": bench(n, args.runs, args.baseline_limit) for n in counts}
+    print(table(results))
+    if args.json is not None:
+        args.json.write_text(json.dumps(results, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
