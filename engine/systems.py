@@ -186,12 +186,14 @@ def engine_systems(
     from engine.follow_camera import FollowCameraSystem
     from engine.hierarchy import HierarchySystem
     from engine.model_system import ModelSystem, SwaySystem
+    from engine.physics.rigid import RigidBodySystem
     from engine.physics.systems import CharacterSystem, CollisionSystem
 
     return [
         (ModelSystem(world, resources), band_priority("input", 1)),
         # Physics closes the fixed step, after the game's fixed systems said where to go.
         (CharacterSystem(world, resources), band_priority("fixed_update", LAST)),
+        (RigidBodySystem(world, resources), band_priority("fixed_update", LAST + 1)),
         (CollisionSystem(world, resources), band_priority("fixed_update", LAST + 2)),
         (SwaySystem(world), band_priority("update", 0)),
         (FollowCameraSystem(world, resources), band_priority("late_update", LAST)),
@@ -205,12 +207,14 @@ def engine_system_classes() -> tuple[type, ...]:
     from engine.follow_camera import FollowCameraSystem
     from engine.hierarchy import HierarchySystem
     from engine.model_system import ModelSystem, SwaySystem
+    from engine.physics.rigid import RigidBodySystem
     from engine.physics.systems import CharacterSystem, CollisionSystem
 
     return (
         FlyCameraController,
         ModelSystem,
         CharacterSystem,
+        RigidBodySystem,
         CollisionSystem,
         SwaySystem,
         FollowCameraSystem,

@@ -300,6 +300,17 @@ class TransformStore:
         self.versions[changed] = self.tick
         return changed
 
+    def write(self, rows: np.ndarray, name: str, values: np.ndarray) -> None:
+        """Set ``position``, ``rotation`` or ``scale`` of many rows at once: what a bulk
+        writer (the physics engine's poses) does instead of one assignment an entity.
+        The transforms see it at once (their vectors are views of these rows)."""
+        rows = np.asarray(rows, dtype=np.int64)
+        values = np.asarray(values, dtype=np.float32).reshape(-1, 3)
+        for start, block in zip(self._starts, self._blocks, strict=True):
+            pick = (rows >= start) & (rows < start + len(block))
+            if pick.any():
+                block[rows[pick] - start, _COLUMNS[name]] = values[pick]
+
     def _values(self, rows: np.ndarray) -> np.ndarray:
         out = np.empty((rows.size, 9), dtype=np.float32)
         for index, (start, block) in enumerate(zip(self._starts, self._blocks, strict=True)):

@@ -197,3 +197,16 @@ def test_children_of_a_released_parent_become_roots() -> None:
     store.release(parent)
     store.sync()
     np.testing.assert_allclose(store.world_rows[store.row_of(child), :, 3], (1.0, 2.0, 3.0))
+
+
+def test_a_bulk_write_lands_in_the_transforms_and_the_next_sync_sees_it():
+    store = TransformStore()
+    transforms = [Transform(position=(k, 0.0, 0.0)) for k in range(5)]
+    rows = np.array([store.adopt(t) for t in transforms])
+    store.sync()
+    store.write(rows[[1, 3]], "position", np.array([[10.0, 1.0, 2.0], [30.0, 3.0, 4.0]]))
+    store.write(rows[[3]], "rotation", np.array([[0.0, 90.0, 0.0]]))
+    assert transforms[1].position.tolist() == [10.0, 1.0, 2.0]
+    assert transforms[3].rotation.tolist() == [0.0, 90.0, 0.0]
+    assert sorted(store.sync().tolist()) == sorted(rows[[1, 3]].tolist())
+    assert store.world_rows[rows[3], :, 3].tolist() == [30.0, 3.0, 4.0]
