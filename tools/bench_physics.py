@@ -14,7 +14,11 @@ stand on (a big collider outside the grid):
   and the broad phase alone (the grid look-ups, no exact tests) on another;
 - ``baseline``: a hand-written numpy test of every pair's bounding spheres (no grid,
   candidates only, no exact test), the approach whose cost grows with the square of the
-  count; above ``--baseline-limit`` colliders it is left out.
+  count; above ``--baseline-limit`` colliders it is left out;
+- with pybullet installed, 1,000 boxes falling onto a floor: a step of the engine's
+  rigid-body system (Bullet's step and the poses written into the transforms) against
+  the same boxes driven by pybullet directly (its step and reading every pose), each
+  the median of ``--runs`` steps taken while the boxes are still falling.
 
     python tools/bench_physics.py [--runs 7] [--json out.json] [--quick]
 """
@@ -109,6 +113,64 @@ def bench(count: int, runs: int, baseline_limit: int) -> dict[str, float]:
         world.delete()
 
 
+def bench_bodies(count: int, runs: int) -> dict[str, float] | None:
+    """The rigid-body system against pybullet driven by hand, ``count`` falling boxes."""
+    try:
+        import pybullet
+    except ImportError:
+        return None
+    from engine.clock import SceneClock
+    from engine.components import RigidBody
+    from engine.physics.rigid import RigidBodySystem
+
+    side = int(np.ceil(np.sqrt(count)))
+    places = [(2.0 * (k % side), 3.0 + (k // side) % 3, 2.0 * (k // side)) for k in range(count)]
+    world = World()
+    try:
+        world.create_entity(
+            Transform(position=(side, -0.5, side)), Collider(size=(4 * side, 1, 4 * side))
+        )
+        for place in places:
+            world.create_entity(Transform(position=place), Collider(size=(1, 1, 1)), RigidBody())
+        clock = SceneClock()
+        clock.dt = 1 / 120
+        system = RigidBodySystem(world)
+        system.process(clock)  # the bodies made
+        engine_ms = median_ms(lambda: system.process(clock), runs, lambda: None)
+    finally:
+        world.delete()
+    client = pybullet.connect(pybullet.DIRECT)
+    try:
+        pybullet.setGravity(0, -9.81, 0, physicsClientId=client)
+        pybullet.setTimeStep(1 / 120, physicsClientId=client)
+        ground = pybullet.createCollisionShape(
+            pybullet.GEOM_BOX, halfExtents=[2 * side, 0.5, 2 * side], physicsClientId=client
+        )
+        pybullet.createMultiBody(0, ground, basePosition=[side, -0.5, side], physicsClientId=client)
+        cube = pybullet.createCollisionShape(
+            pybullet.GEOM_BOX, halfExtents=[0.5, 0.5, 0.5], physicsClientId=client
+        )
+        bodies = [
+            pybullet.createMultiBody(1.0, cube, basePosition=p, physicsClientId=client)
+            for p in places
+        ]
+
+        def direct() -> None:
+            pybullet.stepSimulation(physicsClientId=client)
+            for body in bodies:
+                pybullet.getBasePositionAndOrientation(body, physicsClientId=client)
+
+        direct()
+        direct_ms = median_ms(direct, runs, lambda: None)
+    finally:
+        pybullet.disconnect(physicsClientId=client)
+    return {
+        "engine: rigid-body step": engine_ms,
+        "pybullet directly": direct_ms,
+        "engine / direct": engine_ms / direct_ms,
+    }
+
+
 def sphere_pairs(world: World) -> int:
     """Every pair's bounding spheres in numpy, by rows of the pair matrix."""
     found = physics_scene(world).colliders
@@ -128,8 +190,10 @@ def table(results: dict[str, dict[str, float]]) -> str:
     for count, figures in results.items():
         for key, value in figures.items():
             counted = key.startswith("contacts")
-            shown = f"{value:.0f}" if counted else f"{value:.3f}"
-            lines.append(f"{count:<10} {key:<34} {shown:>10}{'' if counted else ' ms'}")
+            ratio = " / " in key
+            shown = f"{value:.0f}" if counted else f"{value:.2f}x" if ratio else f"{value:.3f}"
+            unit = "" if counted or ratio else " ms"
+            lines.append(f"{count:<10} {key:<34} {shown:>10}{unit}")
     return "\n".join(lines)
 
 
@@ -142,6 +206,9 @@ def main() -> int:
     args = parser.parse_args()
     counts = COUNTS[:2] if args.quick else COUNTS
     results = {f"{n:,}": bench(n, args.runs, args.baseline_limit) for n in counts}
+    bodies = bench_bodies(100 if args.quick else 1_000, args.runs)
+    if bodies is not None:
+        results["bodies"] = bodies
     print(table(results))
     if args.json is not None:
         args.json.write_text(json.dumps(results, indent=2))

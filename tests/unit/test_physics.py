@@ -397,3 +397,12 @@ def test_a_character_walking_into_a_trigger_enters_it_though_it_moved_before_the
         entered += ctx.read(TriggerEntered)
     assert [(e.trigger, e.other) for e in entered] == [(pickup, entity)]
     assert world.component(entity, Collider).layer == "character"  # the capsule it was given
+
+
+def test_the_benchmark_runs_and_its_table_names_every_figure():
+    from tools.bench_physics import bench, table
+
+    results = {"100": bench(100, 1, baseline_limit=100)}
+    assert results["100"]["contacts per step"] > 0 and results["100"]["10% moving"] > 0
+    text = table(results)
+    assert "static" in text and "broad phase alone" in text and "baseline" in text
