@@ -20,7 +20,10 @@ stand on (a big collider outside the grid):
   the same boxes driven by pybullet directly (its step and reading every pose), each
   the median of ``--runs`` steps taken while the boxes are still falling.
 
-    python tools/bench_physics.py [--runs 7] [--json out.json] [--quick]
+Times are the CPU time of the thread (``--wall``: the wall clock), steadier than the wall
+clock on a shared machine; everything here runs on the calling thread (numpy, Bullet).
+
+    python tools/bench_physics.py [--runs 7] [--json out.json] [--quick] [--wall]
 """
 
 from __future__ import annotations
@@ -46,13 +49,21 @@ SHAPES = ("sphere", "box", "capsule")
 SPACING = 3.0  # field units per collider along a side: about one neighbour touching
 
 
-def median_ms(call: Callable[[], object], runs: int, before: Callable[[], object]) -> float:
+Clock = Callable[[], float]
+
+
+def median_ms(
+    call: Callable[[], object],
+    runs: int,
+    before: Callable[[], object],
+    clock: Clock = time.thread_time,
+) -> float:
     times = []
     for _ in range(runs):
         before()
-        start = time.perf_counter()
+        start = clock()
         call()
-        times.append(time.perf_counter() - start)
+        times.append(clock() - start)
     return statistics.median(times) * 1e3
 
 
@@ -72,17 +83,19 @@ def field(world: World, count: int, rng: np.random.Generator) -> list[Transform]
     return transforms
 
 
-def bench(count: int, runs: int, baseline_limit: int) -> dict[str, float]:
+def bench(
+    count: int, runs: int, baseline_limit: int, clock: Clock = time.thread_time
+) -> dict[str, float]:
     world = World()
     try:
         rng = np.random.default_rng(count)
         transforms = field(world, count, rng)
         scene = physics_scene(world)
         out: dict[str, float] = {}
-        start = time.perf_counter()
+        start = clock()
         scene.step()
-        out["first step (gather, build)"] = (time.perf_counter() - start) * 1e3
-        out["static"] = median_ms(scene.step, runs, lambda: None)
+        out["first step (gather, build)"] = (clock() - start) * 1e3
+        out["static"] = median_ms(scene.step, runs, lambda: None, clock)
         moving = transforms[::10]
         offsets = rng.normal(0.0, 0.05, (len(moving), 3))
 
@@ -90,8 +103,8 @@ def bench(count: int, runs: int, baseline_limit: int) -> dict[str, float]:
             for t, d in zip(moving, offsets, strict=True):
                 t.position += d
 
-        out["10% moving"] = median_ms(scene.step, runs, move)
-        out["10% moving: moving them (Python)"] = median_ms(move, runs, lambda: None)
+        out["10% moving"] = median_ms(scene.step, runs, move, clock)
+        out["10% moving: moving them (Python)"] = median_ms(move, runs, lambda: None, clock)
         moved: list[np.ndarray] = []
 
         def move_and_place() -> None:
@@ -102,18 +115,18 @@ def bench(count: int, runs: int, baseline_limit: int) -> dict[str, float]:
             rows = moved[0]
             scene.broad.update(rows, scene.colliders.lows[rows], scene.colliders.highs[rows])
 
-        out["10% moving: broad phase alone"] = median_ms(broad, runs, move_and_place)
+        out["10% moving: broad phase alone"] = median_ms(broad, runs, move_and_place, clock)
         out["contacts per step"] = float(len(scene.step().a))
         if count <= baseline_limit:
             out["baseline: all pairs' spheres"] = median_ms(
-                lambda: sphere_pairs(world), runs, lambda: None
+                lambda: sphere_pairs(world), runs, lambda: None, clock
             )
         return out
     finally:
         world.delete()
 
 
-def bench_bodies(count: int, runs: int) -> dict[str, float] | None:
+def bench_bodies(count: int, runs: int, clock: Clock = time.thread_time) -> dict[str, float] | None:
     """The rigid-body system against pybullet driven by hand, ``count`` falling boxes."""
     try:
         import pybullet
@@ -132,11 +145,11 @@ def bench_bodies(count: int, runs: int) -> dict[str, float] | None:
         )
         for place in places:
             world.create_entity(Transform(position=place), Collider(size=(1, 1, 1)), RigidBody())
-        clock = SceneClock()
-        clock.dt = 1 / 120
+        scene_clock = SceneClock()
+        scene_clock.dt = 1 / 120
         system = RigidBodySystem(world)
-        system.process(clock)  # the bodies made
-        engine_ms = median_ms(lambda: system.process(clock), runs, lambda: None)
+        system.process(scene_clock)  # the bodies made
+        engine_ms = median_ms(lambda: system.process(scene_clock), runs, lambda: None, clock)
     finally:
         world.delete()
     client = pybullet.connect(pybullet.DIRECT)
@@ -161,7 +174,7 @@ def bench_bodies(count: int, runs: int) -> dict[str, float] | None:
                 pybullet.getBasePositionAndOrientation(body, physicsClientId=client)
 
         direct()
-        direct_ms = median_ms(direct, runs, lambda: None)
+        direct_ms = median_ms(direct, runs, lambda: None, clock)
     finally:
         pybullet.disconnect(physicsClientId=client)
     return {
@@ -203,10 +216,12 @@ def main() -> int:
     parser.add_argument("--json", type=Path, default=None, metavar="PATH")
     parser.add_argument("--quick", action="store_true", help="100 and 1,000 colliders only")
     parser.add_argument("--baseline-limit", type=int, default=10_000)
+    parser.add_argument("--wall", action="store_true", help="the wall clock, not CPU time")
     args = parser.parse_args()
+    clock = time.perf_counter if args.wall else time.thread_time
     counts = COUNTS[:2] if args.quick else COUNTS
-    results = {f"{n:,}": bench(n, args.runs, args.baseline_limit) for n in counts}
-    bodies = bench_bodies(100 if args.quick else 1_000, args.runs)
+    results = {f"{n:,}": bench(n, args.runs, args.baseline_limit, clock) for n in counts}
+    bodies = bench_bodies(100 if args.quick else 1_000, args.runs, clock)
     if bodies is not None:
         results["bodies"] = bodies
     print(table(results))

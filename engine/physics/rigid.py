@@ -22,6 +22,7 @@ import logging
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from itertools import chain
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -75,6 +76,7 @@ class BulletBodies:
         self._tick = -1
         self._dynamic_ids: list[int] = []  # Bullet ids of the dynamic bodies, and their
         self._dynamic_rows = np.zeros(0, dtype=np.int64)  # transform store rows
+        self._follows = np.zeros(0, dtype=bool)  # per collider row: a body that follows it
 
     def close(self) -> None:
         if self.client >= 0:
@@ -85,7 +87,7 @@ class BulletBodies:
         """Follow the world, step Bullet by ``dt`` and write the bodies' poses back."""
         if dt <= 0.0:
             return
-        scene.refresh()
+        scene.refresh(place_shapes=False)  # the collision step places them
         self._follow(scene.colliders)
         if dt != self._dt:
             self.bullet.setTimeStep(dt, physicsClientId=self.client)
@@ -101,11 +103,11 @@ class BulletBodies:
         if found is not self._seen:
             self._seen = found
             self._gather(found)
-        moved = np.flatnonzero(store.versions[found.rows] > self._tick)
+        moved = np.flatnonzero((store.versions[found.rows] > self._tick) & self._follows)
         self._tick = store.tick
         for entity in found.entity[moved].tolist():
             known = self.bodies.get(entity)
-            if known is not None and not known.dynamic:
+            if known is not None:
                 self._place(known.id, self.world.component(entity, Transform))
 
     def _gather(self, found: ColliderSet) -> None:
@@ -132,6 +134,10 @@ class BulletBodies:
         dynamic = [(b.id, rows[e]) for e, b in self.bodies.items() if b.dynamic]
         self._dynamic_ids = [i for i, _ in dynamic]
         self._dynamic_rows = np.array([r for _, r in dynamic], dtype=np.int64)
+        bodies = self.bodies
+        self._follows = np.array(
+            [e in bodies and not bodies[e].dynamic for e in found.entity.tolist()], dtype=bool
+        )
 
     def _add(
         self,
@@ -233,12 +239,13 @@ class BulletBodies:
         if not self._dynamic_ids:
             return
         bullet, client = self.bullet, self.client
-        poses = [
-            bullet.getBasePositionAndOrientation(i, physicsClientId=client)
-            for i in self._dynamic_ids
-        ]
-        positions = np.array([pose[0] for pose in poses], dtype=np.float64)
-        quaternions = np.array([pose[1] for pose in poses], dtype=np.float64)
+        count = len(self._dynamic_ids)
+        read = bullet.getBasePositionAndOrientation
+        poses = chain.from_iterable(
+            chain(*read(i, physicsClientId=client)) for i in self._dynamic_ids
+        )
+        flat = np.fromiter(poses, dtype=np.float64, count=7 * count).reshape(count, 7)
+        positions, quaternions = flat[:, :3], flat[:, 3:]
         store = self.world.transforms
         store.write(self._dynamic_rows, "position", positions)
         store.write(self._dynamic_rows, "rotation", np.degrees(euler_xyz(quaternions)))

@@ -82,8 +82,9 @@ class PhysicsScene:
         self._pairs = np.zeros(0, dtype=np.int64)  # last step's touching pair keys (entities)
         self._resting: tuple[np.ndarray, Contacts] | None = None  # pair keys (rows), answers
         self._stepped = False
-        self._pending: list[np.ndarray] = []  # rows refresh() placed since the last step
+        self._pending: list[np.ndarray] = []  # rows refresh() saw move since the last step
         self._pending_gathered = False
+        self._unplaced: list[np.ndarray] = []  # rows moved whose shapes are not placed yet
         empty = np.zeros(0, dtype=np.int64)
         self.contacts = StepContacts(
             empty, empty, np.zeros((0, 3)), np.zeros(0), np.zeros(0, bool), np.zeros(0, bool)
@@ -91,28 +92,46 @@ class PhysicsScene:
 
     # ---- following the world -------------------------------------------------------------
 
-    def refresh(self) -> np.ndarray:
-        """Bring the colliders' shapes up to date (a controller's questions see them at
-        once); return the rows that moved (all, when regathered). The next :meth:`step`
-        still hands every row that moved since the last step to the broad phase."""
+    def refresh(self, place_shapes: bool = True) -> np.ndarray:
+        """Bring the colliders up to date and return the rows that moved (all, when
+        regathered). Their shapes are placed (a controller's questions see them at once)
+        unless ``place_shapes`` is False (a caller that needs only the rows and the
+        structure: the rigid bodies); either way the next :meth:`step` places what is
+        left and hands every row that moved since the last step to the broad phase."""
         moved, gathered = self._refresh()
         self._pending_gathered |= gathered
-        if not gathered and moved.size:
+        if gathered:
+            self._unplaced.clear()  # a gathering placed every shape
+        elif moved.size:
             self._pending.append(moved)
+        if place_shapes:
+            self._place_pending()
         return moved
+
+    def _place_pending(self) -> None:
+        """Place the shapes of rows refreshed but not placed yet."""
+        unplaced = self._unplaced
+        if unplaced:
+            place(self.colliders, self.world, np.unique(np.concatenate(unplaced)))
+            unplaced.clear()
 
     def _since_step(self) -> tuple[np.ndarray, bool]:
         """Rows moved since the last step (this refresh's and earlier ones') and whether the
         colliders were gathered again meanwhile (then the broad phase is new anyway)."""
         moved, gathered = self._refresh()
         gathered |= self._pending_gathered
-        if not gathered and self._pending:
-            moved = np.unique(np.concatenate([*self._pending, moved]))
+        if gathered:
+            self._unplaced.clear()  # a gathering placed every shape
+        else:
+            self._place_pending()
+            if self._pending:
+                moved = np.unique(np.concatenate([*self._pending, moved]))
         self._pending, self._pending_gathered = [], False
         return moved, gathered
 
     def _refresh(self) -> tuple[np.ndarray, bool]:
-        """The rows that moved and whether the colliders were gathered again."""
+        """The rows that moved (their shapes not placed yet: see ``_unplaced``) and whether
+        the colliders were gathered again (then every shape is placed)."""
         world = self.world
         store = world.transforms
         store.follow(world.component_list(Transform))
@@ -132,7 +151,7 @@ class PhysicsScene:
             return np.zeros(0, dtype=np.int64), False
         moved = np.flatnonzero(store.versions[self.colliders.rows] > self._tick)
         self._tick = store.tick
-        place(self.colliders, world, moved)
+        self._unplaced.append(moved)
         return moved, False
 
     def _gather(self, first: bool) -> None:

@@ -406,3 +406,38 @@ def test_the_benchmark_runs_and_its_table_names_every_figure():
     assert results["100"]["contacts per step"] > 0 and results["100"]["10% moving"] > 0
     text = table(results)
     assert "static" in text and "broad phase alone" in text and "baseline" in text
+
+
+# ---- the docs' examples ---------------------------------------------------------------
+
+
+def _section() -> str:
+    from tests.conftest import REPO
+
+    doc = (REPO / "docs" / "authoring.md").read_text()
+    start = doc.index("### Colliders, triggers and characters")
+    return doc[start : doc.index("## 9. Sound")]
+
+
+def test_the_docs_scene_loads_and_its_python_runs_as_written(tmp_path: Path, capsys):
+    section = _section()
+    toml = section[
+        section.index("```toml\n") + 8 : section.index("```\n", section.index("```toml"))
+    ]
+    scene = loads_scene(
+        toml, path=tmp_path / "yard.toml", asset_roots=[ASSETS], shader_roots=[SHADERS]
+    )
+    assert scene.entity("coin").components["collider"]["mask"] == ["character"]
+    assert scene.entity("barrel").components["rigid_body"]["mass"] == 20.0
+    assert scene.entity("player").components["character"]["speed"] == 6.0
+    blocks = section.split("```python\n")[1:]
+    assert len(blocks) == 2
+    names: dict[str, object] = {}
+    exec(compile(blocks[0].split("```")[0], "docs/authoring.md", "exec"), names)
+    assert {"Steer", "Collect"} <= set(names)
+    names = {}
+    exec(compile(blocks[1].split("```")[0], "docs/authoring.md", "exec"), names)
+    try:
+        assert capsys.readouterr().out.strip() == "1 [0.1]"
+    finally:
+        names["world"].delete()  # type: ignore[attr-defined]
