@@ -227,8 +227,12 @@ def round_against_box(
     to_world = rotation
     local_a = np.einsum("nji,nj->ni", rotation, a - centre)
     local_b = np.einsum("nji,nj->ni", rotation, b - centre)
-    t = segment_box_parameter(local_a, local_b - local_a, half)
-    p = local_a + (local_b - local_a) * t[:, None]
+    d = local_b - local_a
+    t = np.zeros(len(a))
+    long = np.flatnonzero(dot(d, d) > _EPS)  # capsules: a sphere's point needs no search
+    if long.size:
+        t[long] = segment_box_parameter(local_a[long], d[long], half[long])
+    p = local_a + d * t[:, None]
     q = np.clip(p, -half, half)
     p = centre + np.einsum("nij,nj->ni", to_world, p)
     q = centre + np.einsum("nij,nj->ni", to_world, q)
