@@ -58,7 +58,11 @@ class _Walker:
 
     def contacts(self, feet: np.ndarray) -> Contacts:
         shape, low, high = self.probe(feet)
-        _rows, found = self.scene.touching(shape, low, high, self.layer, self.mask, self.entity)
+        # On a terrain, the ground's surface is what it stands on; its mesh collider (the
+        # same ground, as triangles) would only make it stand twice.
+        _rows, found = self.scene.touching(
+            shape, low, high, self.layer, self.mask, self.entity, terrain=self.ground is None
+        )
         return found
 
     def resolve(self, feet: np.ndarray) -> tuple[np.ndarray, bool, bool, np.ndarray]:

@@ -41,6 +41,7 @@ log = logging.getLogger(__name__)
 
 MISSING = "rigid_body needs pybullet, the physics extra: pip install -e '.[physics]'"
 GRAVITY = -9.81  # units a second squared along -Y (a unit is a metre to Bullet)
+MESH_CHUNK = 40_000  # triangles a Bullet mesh shape: 120,000 vertices, under its 131,072
 _Y_FROM_Z = (-math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5))  # Bullet's capsules lie along Z
 
 
@@ -55,11 +56,15 @@ def load_pybullet() -> Any:
 
 @dataclass
 class _Body:
-    id: int
+    ids: list[int]  # Bullet bodies: one, or a mesh's chunks
     dynamic: bool
     collider: Collider
     body: RigidBody | None
     shape_key: tuple[Any, ...]
+
+    @property
+    def id(self) -> int:
+        return self.ids[0]
 
 
 class BulletBodies:
@@ -108,7 +113,7 @@ class BulletBodies:
         for entity in found.entity[moved].tolist():
             known = self.bodies.get(entity)
             if known is not None:
-                self._place(known.id, self.world.component(entity, Transform))
+                self._place(known.ids, self.world.component(entity, Transform))
 
     def _gather(self, found: ColliderSet) -> None:
         """Make the bodies that are new or changed, remove those whose entity went."""
@@ -127,7 +132,10 @@ class BulletBodies:
                 known = None
             if known is None:
                 transform = self.world.component(entity, Transform)
-                self.bodies[entity] = self._add(found, row, transform, body, key)
+                try:
+                    self.bodies[entity] = self._add(found, row, transform, body, key)
+                except self.bullet.error as exc:  # one body, not the simulation
+                    _say_once(self.world, entity, f"has no body: Bullet refused it ({exc})")
         for entity in [e for e in self.bodies if e not in seen]:
             self._remove(entity)
         rows = dict(zip(found.entity.tolist(), found.rows.tolist(), strict=True))
@@ -147,32 +155,48 @@ class BulletBodies:
         body: RigidBody | None,
         key: tuple[Any, ...],
     ) -> _Body:
-        shape = self._shape(found, row, transform)
+        shapes = self._shapes(found, row, transform)
         dynamic = body is not None and body.mass > 0.0 and not body.kinematic
         mass = body.mass if dynamic and body is not None else 0.0
         position, orientation = _pose(transform)
         bullet, client = self.bullet, self.client
-        made = bullet.createMultiBody(
-            baseMass=mass,
-            baseCollisionShapeIndex=shape,
-            basePosition=position,
-            baseOrientation=orientation,
-            physicsClientId=client,
-        )
         # Bullet multiplies two bodies' friction and restitution: the level's colliders
         # are 1 for both, so a body's own values are what it has against the level.
         friction = 1.0 if body is None else body.friction
         restitution = 1.0 if body is None else body.restitution
-        bullet.changeDynamics(
-            made, -1, lateralFriction=friction, restitution=restitution, physicsClientId=client
-        )
+        made = []
+        for shape in shapes:
+            made.append(
+                bullet.createMultiBody(
+                    baseMass=mass,
+                    baseCollisionShapeIndex=shape,
+                    basePosition=position,
+                    baseOrientation=orientation,
+                    physicsClientId=client,
+                )
+            )
+            bullet.changeDynamics(
+                made[-1],
+                -1,
+                lateralFriction=friction,
+                restitution=restitution,
+                physicsClientId=client,
+            )
         return _Body(made, dynamic, found.colliders[row], body, key)
 
+    def _shapes(self, found: ColliderSet, row: int, transform: Transform) -> list[int]:
+        """Collision shapes in the body's frame (the entity's transform, scale baked in):
+        one, or a mesh's chunks."""
+        kind = int(found.world.kind[row])
+        if kind == MESH:
+            scale = np.abs(np.asarray(transform.scale, np.float64))
+            return self._mesh_shapes(found, row, scale)
+        return [self._shape(found, row, transform)]
+
     def _shape(self, found: ColliderSet, row: int, transform: Transform) -> int:
-        """A collision shape in the body's frame (the entity's transform, scale baked in)."""
+        """A box, sphere or capsule's collision shape in the body's frame."""
         bullet, client = self.bullet, self.client
         kind = int(found.world.kind[row])
-        scale = np.abs(np.asarray(transform.scale, np.float64))
         centre = (found.local_centre[row] * np.asarray(transform.scale, np.float64)).tolist()
         if kind == BOX:
             return int(
@@ -205,34 +229,42 @@ class BulletBodies:
                     physicsClientId=client,
                 )
             )
-        return self._mesh_shape(found, row, scale)
+        raise ValueError(f"collider kind {kind} has no Bullet shape")
 
-    def _mesh_shape(self, found: ColliderSet, row: int, scale: np.ndarray) -> int:
-        """A static triangle mesh: the collider's triangles, scaled into the body's frame."""
+    def _mesh_shapes(self, found: ColliderSet, row: int, scale: np.ndarray) -> list[int]:
+        """Static triangle meshes: the collider's triangles, scaled into the body's frame,
+        in chunks (Bullet takes at most 131,072 vertices a shape; a 257 x 257 terrain
+        has 131,072 triangles)."""
         geometry = found.geometries[int(found.world.geometry[row])]
         assert geometry is not None
         corners = _triangles(geometry) * scale
-        vertices = corners.reshape(-1, 3)
-        indices = np.arange(len(vertices), dtype=np.int64)
-        return int(
-            self.bullet.createCollisionShape(
-                self.bullet.GEOM_MESH,
-                vertices=vertices.tolist(),
-                indices=indices.tolist(),
-                physicsClientId=self.client,
+        shapes = []
+        for start in range(0, len(corners), MESH_CHUNK):
+            vertices = corners[start : start + MESH_CHUNK].reshape(-1, 3)
+            shapes.append(
+                int(
+                    self.bullet.createCollisionShape(
+                        self.bullet.GEOM_MESH,
+                        vertices=vertices.tolist(),
+                        indices=list(range(len(vertices))),
+                        physicsClientId=self.client,
+                    )
+                )
             )
-        )
+        return shapes
 
-    def _place(self, body: int, transform: Transform) -> None:
+    def _place(self, ids: list[int], transform: Transform) -> None:
         position, orientation = _pose(transform)
-        self.bullet.resetBasePositionAndOrientation(
-            body, position, orientation, physicsClientId=self.client
-        )
+        for body in ids:
+            self.bullet.resetBasePositionAndOrientation(
+                body, position, orientation, physicsClientId=self.client
+            )
 
     def _remove(self, entity: int) -> None:
         known = self.bodies.pop(entity, None)
         if known is not None:
-            self.bullet.removeBody(known.id, physicsClientId=self.client)
+            for body in known.ids:
+                self.bullet.removeBody(body, physicsClientId=self.client)
 
     def _write_back(self) -> None:
         """The dynamic bodies' poses into the transform store, in bulk."""
@@ -292,6 +324,15 @@ def _triangles(geometry: Any) -> np.ndarray:
     else:
         p0, e1, e2 = geometry.v0, geometry.e1, geometry.e2
     return np.stack([p0, p0 + e1, p0 + e2], axis=1)
+
+
+def _say_once(world: World, entity: int, what: str) -> None:
+    from engine.queries import entity_label
+
+    key = f"rigid_body:{entity}:{what}"
+    if key not in world.said:
+        world.said.add(key)
+        log.warning("%s %s", entity_label(world, entity), what)
 
 
 class RigidBodySystem(_Physics):

@@ -284,12 +284,16 @@ class PhysicsScene:
         layer: int,
         mask: int,
         skip: int | None = None,
+        terrain: bool = True,
     ) -> tuple[np.ndarray, Contacts]:
         """Solid colliders a probe shape (one row) overlaps: their rows and the contacts,
-        normals from the probe to them."""
+        normals from the probe to them; ``terrain`` False leaves out the colliders of
+        terrain entities (a character that stands on the ground's surface instead)."""
         found = self.colliders
         rows = _overlapping(found.lows, found.highs, low, high)
         rows = rows[~found.trigger[rows]]
+        if not terrain:
+            rows = rows[~found.terrain[rows]]
         rows = rows[((found.mask[rows] & layer) != 0) & ((found.layer[rows] & mask) != 0)]
         if skip is not None:
             rows = rows[found.entity[rows] != skip]

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from engine.components import Collider, Mesh
+from engine.components import Collider, Mesh, Terrain
 from engine.queries.geometry import Geometry, GeometryCache, GeometrySource
 from engine.world import World
 
@@ -72,6 +72,7 @@ class ColliderSet:
     rows: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # store rows
     colliders: list[Collider] = field(default_factory=list)
     trigger: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    terrain: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))  # on a Terrain
     layer: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # one bit
     mask: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     local_kind: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
@@ -131,6 +132,8 @@ def collect(
     )
     count = len(colliders)
     found.trigger = np.array([c.trigger for c in colliders], dtype=bool)
+    terrains = {entity for entity, _ in world.component_list(Terrain)}
+    found.terrain = np.array([e in terrains for e in entities], dtype=bool)
     found.layer = np.array([layers.bit(c.layer) for c in colliders], dtype=np.int64)
     found.mask = np.array([layers.mask(list(c.mask)) for c in colliders], dtype=np.int64)
     found.local_kind = np.zeros(count, dtype=np.int64)

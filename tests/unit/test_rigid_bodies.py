@@ -138,9 +138,11 @@ def test_a_bouncy_ball_bounces_and_a_kinematic_paddle_follows_its_transform(worl
 
 
 @needs_bullet
-def test_a_ball_rolls_down_a_mesh_collider_terrain_and_stays_on_it(world):
+def test_a_ball_rolls_down_a_mesh_collider_terrain_and_stays_on_it(world, monkeypatch):
     from engine.components import Mesh, Terrain
-    from engine.physics import physics_scene
+    from engine.physics import physics_scene, rigid
+
+    monkeypatch.setattr(rigid, "MESH_CHUNK", 100)  # Bullet takes big meshes in chunks
 
     heights = np.tile(np.arange(17, dtype=np.float32)[::-1] * 0.5, (17, 1))  # falls along +x
     world.create_entity(
@@ -167,3 +169,6 @@ def test_a_ball_rolls_down_a_mesh_collider_terrain_and_stays_on_it(world):
         ground = (16 - x) * 0.5 if 0 <= x <= 16 else -np.inf
         assert ball.position[1] >= ground + 0.5 - 0.05  # never sinks into the slope
     assert ball.position[0] > 5.0  # rolled downhill, along +x
+    assert system.bodies is not None
+    chunks = [b for b in system.bodies.bodies.values() if len(b.ids) > 1]
+    assert [len(b.ids) for b in chunks] == [6]  # 16 x 16 cells, 512 triangles
