@@ -215,15 +215,6 @@ def move_characters(world: World, dt: float, ground: WorldGround | None) -> None
         if motion is None:
             motion = CharacterMotion()
             world.add_component(entity, motion)
-        if world.try_component(entity, Collider) is None:
-            body = Collider(
-                shape="capsule",
-                radius=character.radius,
-                height=character.height,
-                offset=(0.0, character.height / 2.0, 0.0),
-                layer="character",
-            )
-            world.add_component(entity, body)
         step_character(scene, ground, entity, transform, character, motion, dt)
 
 
@@ -239,7 +230,7 @@ def step_character(
     """Move one character by ``motion`` over ``dt`` seconds and say what it found."""
     if dt <= 0.0:
         return
-    collider = scene.world.try_component(entity, Collider)
+    collider = scene.world.try_component(entity, Collider) or scene.capsules.get(entity)
     layer = scene.layers.bit(collider.layer) if collider is not None else 1
     mask = scene.layers.mask(list(collider.mask)) if collider is not None else ALL_LAYERS
     cos_max = math.cos(math.radians(character.max_slope)) - 1e-9

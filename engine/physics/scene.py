@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from engine.components import Collider, Transform
+from engine.components import Character, Collider, Transform
 from engine.physics.broadphase import GridBroadPhase, split_keys
 from engine.physics.contacts import pair_contacts
 from engine.physics.events import (
@@ -78,6 +78,7 @@ class PhysicsScene:
         self._tick = -1
         self._changes = _Changes()
         self._watched: dict[int, Collider] = {}
+        self.capsules: dict[int, Collider] = {}  # characters' own capsules, by entity
         self._moved_ever = np.zeros(0, dtype=bool)  # per row: reported in pairs
         self._pairs = np.zeros(0, dtype=np.int64)  # last step's touching pair keys (entities)
         self._resting: tuple[np.ndarray, Contacts] | None = None  # pair keys (rows), answers
@@ -136,7 +137,11 @@ class PhysicsScene:
         store = world.transforms
         store.follow(world.component_list(Transform))
         store.sync()
-        seen = (world.component_list(Collider), world.component_list(Transform))
+        seen = (
+            world.component_list(Collider),
+            world.component_list(Transform),
+            world.component_list(Character),
+        )
         structural = any(a is not b for a, b in zip(seen, self._seen, strict=False)) or not (
             self._seen
         )
@@ -159,7 +164,8 @@ class PhysicsScene:
         source = self.source
         if source is None:
             source = ray_scene(self.world).source
-        self.colliders = collect(self.world, self.layers, ray_scene(self.world).cache, source)
+        cache = ray_scene(self.world).cache
+        self.colliders = collect(self.world, self.layers, cache, source, self.capsules)
         self._watch()
         new = self.colliders
         moved_ever = np.full(len(new), not first)

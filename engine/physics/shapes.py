@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from engine.components import Collider, Mesh, Terrain
+from engine.components import Character, Collider, Mesh, Terrain
 from engine.queries.geometry import Geometry, GeometryCache, GeometrySource
 from engine.world import World
 
@@ -115,8 +115,11 @@ def collect(
     layers: Layers,
     cache: GeometryCache,
     source: GeometrySource | None,
+    capsules: dict[int, Collider] | None = None,
 ) -> ColliderSet:
-    """Every collider with a transform, its sizes fitted and its world shape placed."""
+    """Every collider with a transform, its sizes fitted and its world shape placed; and
+    every character without one, as its capsule (kept in ``capsules`` by entity, so it
+    stays the same object, and never added to the world: a saved scene does not get it)."""
     from engine.components import Transform
 
     store = world.transforms
@@ -125,6 +128,15 @@ def collect(
         entities.append(entity)
         rows.append(store.adopt(transform))
         colliders.append(collider)
+    made = {} if capsules is None else capsules
+    for entity, (transform, character) in world.query(Transform, Character):
+        if world.try_component(entity, Collider) is None:
+            entities.append(entity)
+            rows.append(store.adopt(transform))
+            colliders.append(_capsule(made, entity, character))
+    if capsules is not None:
+        for gone in [e for e in capsules if e not in set(entities)]:
+            del capsules[gone]
     found = ColliderSet(
         entity=np.array(entities, dtype=np.int64),
         rows=np.array(rows, dtype=np.int64),
@@ -153,6 +165,20 @@ def collect(
     found.world = Shapes.zeros(count)
     found.lows, found.highs = np.zeros((count, 3)), np.zeros((count, 3))
     place(found, world, np.arange(count))
+    return found
+
+
+def _capsule(made: dict[int, Collider], entity: int, character: Character) -> Collider:
+    """A character's capsule collider (layer ``character``), made again if it changed."""
+    found = made.get(entity)
+    if found is None or (found.radius, found.height) != (character.radius, character.height):
+        found = made[entity] = Collider(
+            shape="capsule",
+            radius=character.radius,
+            height=character.height,
+            offset=(0.0, character.height / 2.0, 0.0),
+            layer="character",
+        )
     return found
 
 

@@ -396,7 +396,8 @@ def test_a_character_walking_into_a_trigger_enters_it_though_it_moved_before_the
         collisions.process(ctx)
         entered += ctx.read(TriggerEntered)
     assert [(e.trigger, e.other) for e in entered] == [(pickup, entity)]
-    assert world.component(entity, Collider).layer == "character"  # the capsule it was given
+    assert world.try_component(entity, Collider) is None  # its capsule is the engine's own
+    assert physics_scene(world).capsules[entity].layer == "character"
 
 
 def test_the_benchmark_runs_and_its_table_names_every_figure():
