@@ -148,8 +148,9 @@ class PhysicsScene:
         if structural or self._changes:
             first = not self._seen
             self._seen = seen
+            changed = set(self._changes)
             self._changes.clear()
-            self._gather(first)
+            self._gather(first, changed)
             self._tick = store.tick
             return np.arange(len(self.colliders)), True
         if store.tick == self._tick:
@@ -159,7 +160,9 @@ class PhysicsScene:
         self._unplaced.append(moved)
         return moved, False
 
-    def _gather(self, first: bool) -> None:
+    def _gather(self, first: bool, changed: set[int]) -> None:
+        """Collect the colliders again; those that moved or were changed (``changed``: ids
+        of assigned colliders) since the last look are reported from now on."""
         old = self.colliders
         source = self.source
         if source is None:
@@ -174,6 +177,10 @@ class PhysicsScene:
             moved_ever = np.array(
                 [known.get(e, not first) for e in new.entity.tolist()], dtype=bool
             )
+        if not first and len(new):
+            touched = self.world.transforms.versions[new.rows] > self._tick
+            touched |= np.array([id(c) in changed for c in new.colliders], dtype=bool)
+            moved_ever |= touched
         self._moved_ever = moved_ever
         self.broad.build(new.lows, new.highs)
         self._resting = None
@@ -341,7 +348,8 @@ def contact_events(before: Pairs, now: StepContacts, send: Callable[[Any], None]
     )
     for a, b, normal, depth, trigger, a_is_trigger in rows:
         key = (a, b) if a < b else (b, a)
-        new = key not in before
+        was = before.get(key)
+        new = was is None or was[2] != trigger  # a pair that became a trigger starts anew
         if trigger:
             first, second = (a, b) if a_is_trigger else (b, a)
             pairs[key] = (first, second, True)
@@ -351,6 +359,7 @@ def contact_events(before: Pairs, now: StepContacts, send: Callable[[Any], None]
             kind = CollisionStarted if new else CollisionStay
             send(kind(a, b, normal.copy(), depth))
     for key, (first, second, trigger) in before.items():
-        if key not in pairs:
+        now_pair = pairs.get(key)
+        if now_pair is None or now_pair[2] != trigger:
             send(TriggerExited(first, second) if trigger else CollisionEnded(first, second))
     return pairs

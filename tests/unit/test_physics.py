@@ -442,3 +442,23 @@ def test_the_docs_scene_loads_and_its_python_runs_as_written(tmp_path: Path, cap
         assert capsys.readouterr().out.strip() == "1 [0.1]"
     finally:
         names["world"].delete()  # type: ignore[attr-defined]
+
+
+def test_a_changed_collider_field_is_seen_and_a_mesh_collider_without_triangles_never_meets(
+    world, caplog
+):
+    ball = Transform(position=(0.0, 0.0, 0.0))
+    shape = Collider(shape="sphere", radius=0.5)
+    world.create_entity(ball, shape)
+    world.create_entity(Transform(position=(3.0, 0.0, 0.0)), Collider(size=(1, 1, 1)))
+    world.create_entity(Transform(), Collider(shape="mesh"))  # no mesh: nothing to touch
+    system, ctx = CollisionSystem(world), context(world)
+    assert run(system, ctx) == []
+    assert "mesh collider on an entity with no triangles" in caplog.text
+    shape.radius = 2.6  # assigned: the colliders are gathered again (it counts as moved)
+    assert [type(e) for e in run(system, ctx)] == [CollisionStarted]
+    shape.trigger = True  # now it passes through and says so
+    assert sorted(type(e).__name__ for e in run(system, ctx)) == [
+        "CollisionEnded",
+        "TriggerEntered",
+    ]
