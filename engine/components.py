@@ -802,8 +802,9 @@ class Collider(Watched):
 class Character:
     """A capsule a game walks by a desired direction: it slides along walls, climbs
     steps up to ``step_height``, will not walk up slopes steeper than ``max_slope``
-    degrees, falls by ``gravity`` and jumps at ``jump_speed``. The entity's transform
-    position is the character's feet; what to do is :class:`CharacterMotion`."""
+    degrees, falls by ``gravity`` and jumps at ``jump_speed``; with ``water = "shore"`` it
+    walks into water no deeper than ``wade_depth``. The entity's transform position is
+    the character's feet; what to do is :class:`CharacterMotion`."""
 
     scene_requires: ClassVar[tuple[str, ...]] = ("transform",)
 
@@ -814,6 +815,11 @@ class Character:
     speed: Annotated[Length, Doc("units a second at a full move")] = 5.0
     jump_speed: Annotated[Length, Doc("units a second upwards at a jump")] = 6.0
     gravity: Annotated[float, Range(-1e9, 1e9), Doc("units a second squared, downwards")] = 20.0
+    water: Annotated[
+        Literal["wade", "shore"],
+        Doc("wade: walks into water of any depth; shore: no deeper than wade_depth"),
+    ] = "wade"
+    wade_depth: Annotated[Length, Doc("shore: the deepest water it walks into")] = 1.0
 
 
 @dataclass

@@ -10,7 +10,9 @@ down slopes and stairs instead of flying off them). A contact steeper than ``max
 pushes only sideways, so a wall or a steep ramp is slid along, not climbed; a ledge no
 higher than the lift is walked onto. The terrain is the ground's surface
 (``ctx.ground``): the feet never end a sub-step below it, and where it is steeper than
-``max_slope`` the walk uphill is turned along the slope's contour instead.
+``max_slope`` the walk uphill is turned along the slope's contour instead. A character
+with ``water = "shore"`` walks into water (``ctx.ground.water_depth``) only as deep as
+``wade_depth``, and is turned along the shore there.
 """
 
 from __future__ import annotations
@@ -107,19 +109,43 @@ class _Walker:
         return height, np.asarray(self.ground.normal(feet[0], feet[2]), np.float64)
 
     def walkable_walk(self, start: np.ndarray, walk: np.ndarray) -> np.ndarray:
-        """The walk, turned along the contour where the terrain ahead is too steep."""
-        for _ in range(2):
+        """The walk, turned along the contour where the terrain ahead is too steep to
+        climb, or (``water = "shore"``) where the water ahead is too deep to wade."""
+        for _ in range(3):
             ahead = self.terrain(start + walk)
             if ahead is None:
                 return walk
             height, normal = ahead
-            side = np.array([normal[0], 0.0, normal[2]])
-            into = float(walk @ side)
-            if normal[1] >= self.cos_max or height <= start[1] + 1e-6 or into >= 0.0:
+            downhill = np.array([normal[0], 0.0, normal[2]])
+            downhill /= max(float(np.linalg.norm(downhill)), 1e-12)
+            if self._too_steep(start, walk, height, normal):
+                walk = walk - downhill * float(walk @ downhill)  # along the slope's contour
+            elif self._too_deep(start, walk):
+                walk = walk - downhill * max(float(walk @ downhill), 0.0)  # along the shore
+                if not self._too_deep(start, walk):
+                    return walk
+                return np.zeros(3)
+            else:
                 return walk
-            side /= max(float(np.linalg.norm(side)), 1e-12)
-            walk = walk - side * float(walk @ side)  # along the slope's contour
         return np.zeros(3)
+
+    def _too_steep(
+        self, start: np.ndarray, walk: np.ndarray, height: float, normal: np.ndarray
+    ) -> bool:
+        """Uphill onto ground steeper than ``max_slope``."""
+        uphill = float(walk @ np.array([normal[0], 0.0, normal[2]])) < 0.0
+        return normal[1] < self.cos_max and height > start[1] + 1e-6 and uphill
+
+    def _too_deep(self, start: np.ndarray, walk: np.ndarray) -> bool:
+        """Deeper into water than ``wade_depth`` (a shore-bound character's rule)."""
+        if self.character.water != "shore" or self.ground is None or not walk.any():
+            return False
+        here = float(self.ground.water_depth(start[0], start[2]))
+        ahead = float(self.ground.water_depth(start[0] + walk[0], start[2] + walk[2]))
+        if math.isnan(ahead):
+            return False
+        deeper = math.isnan(here) or ahead > here
+        return deeper and ahead > self.character.wade_depth
 
     def substep(
         self, feet: np.ndarray, walk: np.ndarray, rise: float, grounded: bool

@@ -462,3 +462,22 @@ def test_a_changed_collider_field_is_seen_and_a_mesh_collider_without_triangles_
         "CollisionEnded",
         "TriggerEntered",
     ]
+
+
+@pytest.mark.parametrize(("rule", "stops"), [("shore", True), ("wade", False)])
+def test_a_shore_bound_character_wades_only_as_deep_as_its_wade_depth(world, rule, stops):
+    from engine.components import Water
+
+    slope = np.tile(10.0 - 0.25 * np.arange(33, dtype=np.float32), (33, 1))  # down along +x
+    ground = terrain(world, slope)
+    lake = Transform(position=(16.0, 6.0, 16.0), rotation=(-90.0, 0.0, 0.0), scale=(16, 16, 1))
+    world.create_entity(lake, Water())  # level 6: 1 deep at x = 20, deeper beyond
+    entity, feet = walker(world, water=rule, wade_depth=1.0)
+    feet.position = (5.0, 8.75, 5.0)
+    ctx = context(world, ground, dt=1 / 30)
+    walk(world, CharacterSystem(world), ctx, entity, (1.0, 0.0, 0.3), 150)
+    if stops:
+        assert feet.position[0] == pytest.approx(20.0, abs=0.2)
+        assert feet.position[2] > 9.0  # turned along the shore, still walking
+    else:
+        assert feet.position[0] > 24.0
