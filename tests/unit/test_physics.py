@@ -8,6 +8,7 @@ walls, steps, slopes, jumps and a large dt on a terrain.
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -481,3 +482,49 @@ def test_a_shore_bound_character_wades_only_as_deep_as_its_wade_depth(world, rul
         assert feet.position[2] > 9.0  # turned along the shore, still walking
     else:
         assert feet.position[0] > 24.0
+
+
+def test_the_engines_systems_run_physics_at_the_fixed_step_before_the_games_update(world):
+    import esper
+
+    from engine.gameplay.runner import SystemRunner
+    from engine.systems import engine_system_classes, install_scene_systems
+
+    ground = terrain(world, FLAT)
+    entity, feet = walker(world)
+    coin = world.create_entity(Transform(position=(6.5, 0.5, 5.0)), Collider(trigger=True))
+    heard: list[object] = []
+
+    class Steer(esper.Processor):
+        stage = "fixed_update"
+        requires = ()
+
+        def process(self, ctx):
+            motion = ctx.world.try_component(entity, CharacterMotion)
+            if motion is not None:
+                motion.move = np.array([1.0, 0.0, 0.0])
+
+    class Listen(esper.Processor):
+        requires = ()
+
+        def process(self, ctx):
+            heard.extend((ctx.time, e) for e in ctx.read(TriggerEntered))
+
+    registry = {"steer": Steer, "listen": Listen}
+    resources = SimpleNamespace(model_revision=0, heightmap={"h.raw": FLAT}.__getitem__)
+    install_scene_systems(world, lambda: resources, registry)  # type: ignore[arg-type,return-value]
+    runner = SystemRunner(
+        world,
+        {cls: n for n, cls in registry.items()},
+        listed=registry,
+        engine_owned=engine_system_classes(),
+    )
+    ctx = context(world, ground, dt=0.0)
+    ctx.fixed_timestep = 0.02
+    for _ in range(30):
+        ctx.clock.advance(1 / 60)
+        runner.run(ctx)
+        ctx.events.next_frame()
+    (when, event) = heard[0]
+    assert len(heard) == 1 and (event.trigger, event.other) == (coin, entity)
+    assert 0.0 < when < 0.5 and feet.position[0] > 6.5  # walked 5 units a second from x = 5
