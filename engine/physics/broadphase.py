@@ -70,6 +70,13 @@ class GridBroadPhase:
         pairs = [self._pairs_within(self._keys, self._boxes), self._against_all(big, everything)]
         self._resting_pairs = np.unique(np.concatenate(pairs))
 
+    def grow(self, count: int) -> None:
+        """``count`` more boxes at the end, empty (they meet nothing) and resting until
+        :meth:`update` gives them their boxes."""
+        self.lows = np.concatenate([self.lows, np.full((count, 3), np.inf)])
+        self.highs = np.concatenate([self.highs, np.full((count, 3), -np.inf)])
+        self.moving = np.concatenate([self.moving, np.zeros(count, dtype=bool)])
+
     def update(self, moved: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> np.ndarray:
         """Take the new boxes of the ``moved`` indices; return every overlapping pair's key
         (:func:`pair_keys`), each once: the resting pairs sorted, then the moving ones."""

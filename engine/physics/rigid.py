@@ -78,6 +78,7 @@ class BulletBodies:
         self.bodies: dict[int, _Body] = {}
         self._dt = 0.0
         self._seen: ColliderSet | None = None
+        self._revision = -1
         self._tick = -1
         self._dynamic_ids: list[int] = []  # Bullet ids of the dynamic bodies, and their
         self._dynamic_rows = np.zeros(0, dtype=np.int64)  # transform store rows
@@ -105,8 +106,8 @@ class BulletBodies:
     def _follow(self, found: ColliderSet) -> None:
         """Bodies for a regathered collider set; moved static and kinematic bodies placed."""
         store = self.world.transforms
-        if found is not self._seen:
-            self._seen = found
+        if found is not self._seen or found.revision != self._revision:
+            self._seen, self._revision = found, found.revision
             self._gather(found)
         moved = np.flatnonzero((store.versions[found.rows] > self._tick) & self._follows)
         self._tick = store.tick
@@ -119,7 +120,7 @@ class BulletBodies:
         """Make the bodies that are new or changed, remove those whose entity went."""
         seen: set[int] = set()
         for row, entity in enumerate(found.entity.tolist()):
-            if found.trigger[row] or found.world.kind[row] not in (ROUND, BOX, MESH):
+            if entity < 0 or found.trigger[row] or found.world.kind[row] not in (ROUND, BOX, MESH):
                 continue
             seen.add(entity)
             body = self.world.try_component(entity, RigidBody)
@@ -182,7 +183,9 @@ class BulletBodies:
                 restitution=restitution,
                 physicsClientId=client,
             )
-        return _Body(made, dynamic, found.colliders[row], body, key)
+        collider = found.colliders[row]
+        assert collider is not None  # a live row
+        return _Body(made, dynamic, collider, body, key)
 
     def _shapes(self, found: ColliderSet, row: int, transform: Transform) -> list[int]:
         """Collision shapes in the body's frame (the entity's transform, scale baked in):

@@ -29,7 +29,7 @@ from engine.physics.events import (
     TriggerStayed,
 )
 from engine.physics.narrow import CONTACT_FIELDS, Contacts
-from engine.physics.shapes import ColliderSet, Layers, Shapes, collect, place
+from engine.physics.shapes import ColliderSet, Layers, Shapes, collect, members, place
 from engine.queries.geometry import GeometrySource
 from engine.queries.raycast import ray_scene
 from engine.world import World
@@ -79,6 +79,7 @@ class PhysicsScene:
         self._changes = _Changes()
         self._watched: dict[int, Collider] = {}
         self.capsules: dict[int, Collider] = {}  # characters' own capsules, by entity
+        self._members: list[tuple[int, Transform, Collider]] = []  # what was gathered
         self._moved_ever = np.zeros(0, dtype=bool)  # per row: reported in pairs
         self._pairs = np.zeros(0, dtype=np.int64)  # last step's touching pair keys (entities)
         self._resting: tuple[np.ndarray, Contacts] | None = None  # pair keys (rows), answers
@@ -131,71 +132,66 @@ class PhysicsScene:
         return moved, gathered
 
     def _refresh(self) -> tuple[np.ndarray, bool]:
-        """The rows that moved (their shapes not placed yet: see ``_unplaced``) and whether
-        the colliders were gathered again (then every shape is placed)."""
+        """The rows that moved or changed since the last look (the shapes of those that
+        only moved are not placed yet: see ``_unplaced``), and whether this was the first
+        gathering (then the broad phase is built from every shape)."""
         world = self.world
         store = world.transforms
         store.follow(world.component_list(Transform))
         store.sync()
-        seen = (
-            world.component_list(Collider),
-            world.component_list(Transform),
-            world.component_list(Character),
-        )
-        structural = any(a is not b for a, b in zip(seen, self._seen, strict=False)) or not (
-            self._seen
-        )
-        if structural or self._changes:
-            first = not self._seen
+        seen = (world.component_list(Collider), world.component_list(Character))
+        first = not self._seen
+        changed = np.zeros(0, dtype=np.int64)
+        # esper's lists are new objects after any entity or component came or went.
+        if first or any(a is not b for a, b in zip(seen, self._seen, strict=True)) or self._changes:
             self._seen = seen
-            changed = set(self._changes)
+            refit = set(self._changes)
             self._changes.clear()
-            self._gather(first, changed)
-            self._tick = store.tick
-            return np.arange(len(self.colliders)), True
+            changed = self._gather(first, refit)
+            if first:
+                self._tick = store.tick
+                return np.arange(len(self.colliders)), True
         if store.tick == self._tick:
-            return np.zeros(0, dtype=np.int64), False
-        moved = np.flatnonzero(store.versions[self.colliders.rows] > self._tick)
+            return changed, False
+        found = self.colliders
+        moved = np.flatnonzero((store.versions[found.rows] > self._tick) & found.live)
         self._tick = store.tick
         self._unplaced.append(moved)
-        return moved, False
+        return np.union1d(moved, changed), False
 
-    def _gather(self, first: bool, changed: set[int]) -> None:
-        """Collect the colliders again; those that moved or were changed (``changed``: ids
-        of assigned colliders) since the last look are reported from now on."""
-        old = self.colliders
-        source = self.source
-        if source is None:
-            source = ray_scene(self.world).source
+    def _gather(self, first: bool, refit: set[int]) -> np.ndarray:
+        """Bring the collider rows to the world's colliders (only new, gone and assigned
+        ones are fitted: :func:`~engine.physics.shapes.collect`); return the rows that
+        changed, which are reported from now on (unless this is the scene's first look)."""
+        source = self.source if self.source is not None else ray_scene(self.world).source
         cache = ray_scene(self.world).cache
-        self.colliders = collect(self.world, self.layers, cache, source, self.capsules)
+        found = self.colliders
+        current = members(self.world, self.capsules)
+        if current == self._members and not refit:  # something else came or went
+            return np.zeros(0, dtype=np.int64)
+        self._members = current
+        changed = collect(self.world, self.layers, cache, source, found, current, refit)
         self._watch()
-        new = self.colliders
-        moved_ever = np.full(len(new), not first)
-        if len(old) and len(new):  # colliders that were there keep what they were
-            known = dict(zip(old.entity.tolist(), self._moved_ever.tolist(), strict=True))
-            moved_ever = np.array(
-                [known.get(e, not first) for e in new.entity.tolist()], dtype=bool
-            )
-        if not first and len(new):
-            touched = self.world.transforms.versions[new.rows] > self._tick
-            touched |= np.array([id(c) in changed for c in new.colliders], dtype=bool)
-            moved_ever |= touched
-        self._moved_ever = moved_ever
-        self.broad.build(new.lows, new.highs)
-        self._resting = None
+        grown = len(found) - len(self._moved_ever)
+        if grown > 0:
+            self._moved_ever = np.concatenate([self._moved_ever, np.zeros(grown, dtype=bool)])
+        self._moved_ever[changed] = not first
+        if first:
+            self.broad.build(found.lows, found.highs)
+            self._resting = None
+        return changed
 
     def _watch(self) -> None:
-        current = {id(c): c for c in self.colliders.colliders}
-        for key, collider in self._watched.items():
-            if key not in current:
-                watchers = collider.__dict__.get("_watchers", [])
-                if self._changes in watchers:
-                    watchers.remove(self._changes)
-        for key, collider in current.items():
-            if key not in self._watched:
-                collider.__dict__.setdefault("_watchers", []).append(self._changes)
-        self._watched = current
+        """Hear about assignments to every collider gathered, and to no other."""
+        current = {id(c): c for c in self.colliders.colliders if c is not None}
+        watched = self._watched
+        for key in [k for k in watched if k not in current]:
+            watchers = watched.pop(key).__dict__.get("_watchers", [])
+            if self._changes in watchers:
+                watchers.remove(self._changes)
+        for key in [k for k in current if k not in watched]:
+            watched[key] = current[key]
+            watched[key].__dict__.setdefault("_watchers", []).append(self._changes)
 
     # ---- one step --------------------------------------------------------------------------
 
@@ -208,6 +204,8 @@ class PhysicsScene:
         found = self.colliders
         if gathered:  # the broad phase was built from these boxes
             moved = np.zeros(0, dtype=np.int64)
+        if len(found) > len(self.broad):  # new rows: empty boxes until they are handed over
+            self.broad.grow(len(found) - len(self.broad))
         self._moved_ever[moved] = True
         self._forget_answers(moved[~self.broad.moving[moved]])
         keys = self.broad.update(moved, found.lows[moved], found.highs[moved])

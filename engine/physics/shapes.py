@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from engine.components import Character, Collider, Mesh, Terrain
+from engine.components import Character, Collider, Mesh, Terrain, Transform
 from engine.queries.geometry import Geometry, GeometryCache, GeometrySource
 from engine.world import World
 
@@ -64,13 +64,22 @@ class Shapes:
 _FIELDS = ("kind", "centre", "rotation", "half", "seg_a", "seg_b", "radius", "matrix", "geometry")
 
 
+_ROW_ARRAYS = ("entity", "rows", "trigger", "terrain", "layer", "mask", "local_kind")
+_ROW_VECTORS = ("local_centre", "local_half", "lows", "highs")
+
+
 @dataclass
 class ColliderSet:
-    """The colliders of a world, one row each, in the order of esper's collider list."""
+    """The colliders of a world, one row each. Rows are stable: a collider keeps its row
+    while it exists, a new one takes a free row or a new one at the end, and a row whose
+    collider went is dead (entity -1, an empty box) until it is reused, so the broad
+    phase and the kept answers, which name rows, stay valid as entities come and go.
+    ``revision`` counts the changes of which colliders exist and what they are."""
 
     entity: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     rows: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # store rows
-    colliders: list[Collider] = field(default_factory=list)
+    colliders: list[Collider | None] = field(default_factory=list)
+    transforms: list[Transform | None] = field(default_factory=list)
     trigger: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     terrain: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))  # on a Terrain
     layer: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # one bit
@@ -83,9 +92,49 @@ class ColliderSet:
     world: Shapes = field(default_factory=lambda: Shapes.zeros(0))
     lows: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     highs: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    slots: dict[tuple[int, int], int] = field(default_factory=dict)  # (entity, id) -> row
+    free: list[int] = field(default_factory=list)
+    revision: int = 0
 
     def __len__(self) -> int:
         return int(self.entity.shape[0])
+
+    @property
+    def live(self) -> np.ndarray:
+        return self.entity >= 0
+
+    def grow(self, count: int) -> None:
+        """``count`` more rows at the end, dead until taken."""
+        old = len(self)
+        for name in _ROW_ARRAYS:
+            array = getattr(self, name)
+            setattr(self, name, np.concatenate([array, np.zeros(count, dtype=array.dtype)]))
+        for name in _ROW_VECTORS:
+            setattr(self, name, np.concatenate([getattr(self, name), np.zeros((count, 3))]))
+        self.colliders.extend([None] * count)
+        self.transforms.extend([None] * count)
+        more = Shapes.zeros(count)
+        self.world = Shapes(
+            *(np.concatenate([getattr(self.world, n), getattr(more, n)]) for n in _FIELDS)
+        )
+        self.free.extend(range(old + count - 1, old - 1, -1))  # lowest rows first
+        self._kill(np.arange(old, old + count))
+
+    def _kill(self, rows: np.ndarray) -> None:
+        self.entity[rows] = -1
+        self.trigger[rows] = False
+        self.local_kind[rows] = NONE
+        self.world.kind[rows] = NONE
+        self.lows[rows], self.highs[rows] = np.inf, -np.inf
+        for row in rows.tolist():
+            self.colliders[row] = None
+            self.transforms[row] = None
+
+    def remove(self, rows: list[int]) -> None:
+        """The colliders of these rows went: their rows die and become free."""
+        if rows:
+            self._kill(np.array(rows, dtype=np.int64))
+            self.free.extend(rows)
 
 
 class Layers:
@@ -110,62 +159,95 @@ class Layers:
         return out
 
 
+Member = tuple[int, Transform, Collider]
+
+
+def members(world: World, capsules: dict[int, Collider]) -> list[Member]:
+    """Every (entity, transform, collider) a world's physics knows: its colliders, and
+    every character without one as its capsule (kept in ``capsules`` by entity, so it
+    stays the same object, and never added to the world: a saved scene does not get it)."""
+    found: list[Member] = [(e, t, c) for e, (t, c) in world.query(Transform, Collider)]
+    characters = set()
+    for entity, (transform, character) in world.query(Transform, Character):
+        if world.try_component(entity, Collider) is None:
+            characters.add(entity)
+            found.append((entity, transform, _capsule(capsules, entity, character)))
+    for gone in [e for e in capsules if e not in characters]:
+        del capsules[gone]
+    return found
+
+
 def collect(
     world: World,
     layers: Layers,
     cache: GeometryCache,
     source: GeometrySource | None,
-    capsules: dict[int, Collider] | None = None,
-) -> ColliderSet:
-    """Every collider with a transform, its sizes fitted and its world shape placed; and
-    every character without one, as its capsule (kept in ``capsules`` by entity, so it
-    stays the same object, and never added to the world: a saved scene does not get it)."""
-    from engine.components import Transform
-
+    found: ColliderSet,
+    current: list[Member],
+    refit: set[int] = frozenset(),  # type: ignore[assignment]
+) -> np.ndarray:
+    """Bring ``found`` to the ``current`` members: new colliders take rows and are fitted,
+    gone ones free theirs, kept ones are left as they are (but those whose ids are in
+    ``refit``, assigned to, are fitted again). Returns every row that changed; their
+    shapes are placed."""
     store = world.transforms
-    entities, rows, colliders = [], [], []
-    for entity, (transform, collider) in world.query(Transform, Collider):
-        entities.append(entity)
-        rows.append(store.adopt(transform))
-        colliders.append(collider)
-    made = {} if capsules is None else capsules
-    for entity, (transform, character) in world.query(Transform, Character):
-        if world.try_component(entity, Collider) is None:
-            entities.append(entity)
-            rows.append(store.adopt(transform))
-            colliders.append(_capsule(made, entity, character))
-    if capsules is not None:
-        for gone in [e for e in capsules if e not in set(entities)]:
-            del capsules[gone]
-    found = ColliderSet(
-        entity=np.array(entities, dtype=np.int64),
-        rows=np.array(rows, dtype=np.int64),
-        colliders=colliders,
-    )
-    count = len(colliders)
-    found.trigger = np.array([c.trigger for c in colliders], dtype=bool)
-    terrains = {entity for entity, _ in world.component_list(Terrain)}
-    found.terrain = np.array([e in terrains for e in entities], dtype=bool)
-    found.layer = np.array([layers.bit(c.layer) for c in colliders], dtype=np.int64)
-    found.mask = np.array([layers.mask(list(c.mask)) for c in colliders], dtype=np.int64)
-    found.local_kind = np.zeros(count, dtype=np.int64)
-    found.local_centre = np.zeros((count, 3))
-    found.local_half = np.zeros((count, 3))
-    geometry_index: dict[int, int] = {}
-    for k, (entity, collider) in enumerate(zip(entities, colliders, strict=True)):
-        mesh = world.try_component(entity, Mesh)
-        geometry = cache.get(mesh, source) if mesh is not None else None
-        kind, centre, half = fit(world, entity, collider, geometry)
-        found.local_kind[k], found.local_centre[k], found.local_half[k] = kind, centre, half
-        if kind == MESH and geometry is not None:
-            geometry_index.setdefault(id(geometry), len(found.geometries))
-            if geometry_index[id(geometry)] == len(found.geometries):
-                found.geometries.append(geometry)
-            found.local_half[k, 0] = geometry_index[id(geometry)]
-    found.world = Shapes.zeros(count)
-    found.lows, found.highs = np.zeros((count, 3)), np.zeros((count, 3))
-    place(found, world, np.arange(count))
-    return found
+    now = {
+        (entity, id(collider)): (entity, transform, collider)
+        for entity, transform, collider in current
+    }
+    gone = [row for key, row in found.slots.items() if key not in now]
+    for key in [key for key in found.slots if key not in now]:
+        del found.slots[key]
+    found.remove(gone)
+    changed = list(gone)
+    fresh = [key for key in now if key not in found.slots]
+    if len(fresh) > len(found.free):
+        found.grow(max(len(fresh) - len(found.free), len(found) // 2, 16))
+    for key in fresh:
+        found.slots[key] = found.free.pop()
+    fresh_rows = {found.slots[key] for key in fresh}
+    transforms = found.transforms
+    for key, row in found.slots.items():
+        entity, transform, collider = now[key]
+        if row in fresh_rows or id(collider) in refit or transforms[row] is not transform:
+            found.rows[row] = store.adopt(transform)
+            transforms[row] = transform
+            _fit_row(world, layers, cache, source, found, row, entity, collider)
+            changed.append(row)
+    if changed:
+        found.revision += 1
+    rows = np.unique(np.array(changed, dtype=np.int64))
+    live = rows[found.entity[rows] >= 0]
+    place(found, world, live)
+    return rows
+
+
+def _fit_row(
+    world: World,
+    layers: Layers,
+    cache: GeometryCache,
+    source: GeometrySource | None,
+    found: ColliderSet,
+    row: int,
+    entity: int,
+    collider: Collider,
+) -> None:
+    """One collider's row: what it is, and its sizes fitted in its entity's space."""
+    found.entity[row] = entity
+    found.colliders[row] = collider
+    found.trigger[row] = collider.trigger
+    found.terrain[row] = world.try_component(entity, Terrain) is not None
+    found.layer[row] = layers.bit(collider.layer)
+    found.mask[row] = layers.mask(list(collider.mask))
+    mesh = world.try_component(entity, Mesh)
+    geometry = cache.get(mesh, source) if mesh is not None else None
+    kind, centre, half = fit(world, entity, collider, geometry)
+    found.local_kind[row], found.local_centre[row], found.local_half[row] = kind, centre, half
+    if kind == MESH and geometry is not None:
+        known = [k for k, g in enumerate(found.geometries) if g is geometry]
+        if not known:
+            found.geometries.append(geometry)
+        found.local_half[row, 0] = known[0] if known else len(found.geometries) - 1
 
 
 def _capsule(made: dict[int, Collider], entity: int, character: Character) -> Collider:
@@ -219,7 +301,9 @@ def fit(
 
 
 def place(found: ColliderSet, world: World, which: np.ndarray) -> None:
-    """World shapes and boxes of rows ``which`` from the transform store's matrices."""
+    """World shapes and boxes of rows ``which`` from the transform store's matrices (dead
+    rows keep their empty boxes)."""
+    which = which[found.entity[which] >= 0]
     if which.size == 0:
         return
     matrix = world.transforms.world_rows[found.rows[which]].astype(np.float64)

@@ -528,3 +528,26 @@ def test_the_engines_systems_run_physics_at_the_fixed_step_before_the_games_upda
     (when, event) = heard[0]
     assert len(heard) == 1 and (event.trigger, event.other) == (coin, entity)
     assert 0.0 < when < 0.5 and feet.position[0] > 6.5  # walked 5 units a second from x = 5
+
+
+def test_entities_coming_and_going_keep_the_others_contacts_and_reuse_rows(world):
+    ball = Transform(position=(0.0, 3.0, 0.0))
+    body = world.create_entity(ball, Collider(shape="sphere", radius=1.0))
+    world.create_entity(Transform(position=(0.0, -1.0, 0.0)), Collider(size=(10, 2, 10)))
+    system, ctx = CollisionSystem(world), context(world)
+    run(system, ctx)
+    ball.position = (0.0, 0.5, 0.0)
+    assert [type(e) for e in run(system, ctx)] == [CollisionStarted]
+    world.create_entity(Transform(position=(50.0, 0.0, 0.0)))  # unrelated: nothing changes
+    assert [type(e) for e in run(system, ctx)] == [CollisionStay]
+    scene = physics_scene(world)
+    rows_before = len(scene.colliders)
+    extra = world.create_entity(Transform(position=(3.0, 0.5, 0.0)), Collider(shape="sphere"))
+    kinds = sorted(type(e).__name__ for e in run(system, ctx))
+    assert kinds == ["CollisionStarted", "CollisionStay"]  # the new one lands on the floor
+    world.delete_entity(extra)
+    assert sorted(type(e).__name__ for e in run(system, ctx)) == ["CollisionEnded", "CollisionStay"]
+    world.create_entity(Transform(position=(-3.0, 0.5, 0.0)), Collider(shape="sphere"))
+    run(system, ctx)
+    assert len(scene.colliders) == rows_before  # the freed row was taken again
+    assert int((scene.colliders.entity >= 0).sum()) == 3 and body in scene.colliders.entity
