@@ -85,7 +85,6 @@ class PhysicsScene:
         self._resting: tuple[np.ndarray, Contacts] | None = None  # pair keys (rows), answers
         self._stepped = False
         self._pending: list[np.ndarray] = []  # rows refresh() saw move since the last step
-        self._pending_gathered = False
         self._unplaced: list[np.ndarray] = []  # rows moved whose shapes are not placed yet
         empty = np.zeros(0, dtype=np.int64)
         self.contacts = StepContacts(
@@ -95,16 +94,14 @@ class PhysicsScene:
     # ---- following the world -------------------------------------------------------------
 
     def refresh(self, place_shapes: bool = True) -> np.ndarray:
-        """Bring the colliders up to date and return the rows that moved (all, when
-        regathered). Their shapes are placed (a controller's questions see them at once)
-        unless ``place_shapes`` is False (a caller that needs only the rows and the
-        structure: the rigid bodies); either way the next :meth:`step` places what is
-        left and hands every row that moved since the last step to the broad phase."""
-        moved, gathered = self._refresh()
-        self._pending_gathered |= gathered
-        if gathered:
-            self._unplaced.clear()  # a gathering placed every shape
-        elif moved.size:
+        """Bring the colliders up to date and return the rows that moved or changed since
+        the last look (none at the first: the broad phase is built from what is there).
+        Their shapes are placed (a controller's questions see them at once) unless
+        ``place_shapes`` is False (a caller that needs only the rows and the structure:
+        the rigid bodies); either way the next :meth:`step` places what is left and hands
+        every row that moved since the last step to the broad phase."""
+        moved, _first = self._refresh()
+        if moved.size:
             self._pending.append(moved)
         if place_shapes:
             self._place_pending()
@@ -118,23 +115,19 @@ class PhysicsScene:
             unplaced.clear()
 
     def _since_step(self) -> tuple[np.ndarray, bool]:
-        """Rows moved since the last step (this refresh's and earlier ones') and whether the
-        colliders were gathered again meanwhile (then the broad phase is new anyway)."""
-        moved, gathered = self._refresh()
-        gathered |= self._pending_gathered
-        if gathered:
-            self._unplaced.clear()  # a gathering placed every shape
-        else:
-            self._place_pending()
-            if self._pending:
-                moved = np.unique(np.concatenate([*self._pending, moved]))
-        self._pending, self._pending_gathered = [], False
-        return moved, gathered
+        """Rows moved or changed since the last step (this look's and the refreshes'
+        before it), placed; and whether this look was the scene's first."""
+        moved, first = self._refresh()
+        self._place_pending()
+        if self._pending:
+            moved = np.unique(np.concatenate([*self._pending, moved]))
+            self._pending = []
+        return moved, first
 
     def _refresh(self) -> tuple[np.ndarray, bool]:
         """The rows that moved or changed since the last look (the shapes of those that
         only moved are not placed yet: see ``_unplaced``), and whether this was the first
-        gathering (then the broad phase is built from every shape)."""
+        look (then the broad phase is built from every shape, and no row counts as moved)."""
         world = self.world
         store = world.transforms
         store.follow(world.component_list(Transform))
@@ -150,7 +143,8 @@ class PhysicsScene:
             changed = self._gather(first, refit)
             if first:
                 self._tick = store.tick
-                return np.arange(len(self.colliders)), True
+                self._unplaced.clear()
+                return np.zeros(0, dtype=np.int64), True
         if store.tick == self._tick:
             return changed, False
         found = self.colliders
@@ -197,13 +191,11 @@ class PhysicsScene:
 
     def step(self) -> StepContacts:
         """Find this step's touching pairs (see the module's rules)."""
-        moved, gathered = self._since_step()
-        if moved.size == 0 and not gathered and self._stepped:
+        moved, _first = self._since_step()
+        if moved.size == 0 and self._stepped:
             return self.contacts  # nothing moved: last step's contacts stand
         self._stepped = True
         found = self.colliders
-        if gathered:  # the broad phase was built from these boxes
-            moved = np.zeros(0, dtype=np.int64)
         if len(found) > len(self.broad):  # new rows: empty boxes until they are handed over
             self.broad.grow(len(found) - len(self.broad))
         self._moved_ever[moved] = True

@@ -551,3 +551,14 @@ def test_entities_coming_and_going_keep_the_others_contacts_and_reuse_rows(world
     run(system, ctx)
     assert len(scene.colliders) == rows_before  # the freed row was taken again
     assert int((scene.colliders.entity >= 0).sum()) == 3 and body in scene.colliders.entity
+
+
+def test_a_move_right_after_the_first_look_reaches_the_broad_phase(world):
+    ball = Transform(position=(-5.0, 0.0, 0.0))
+    world.create_entity(ball, Collider(shape="sphere", radius=0.5))
+    world.create_entity(Transform(), Collider(trigger=True))
+    physics_scene(world).refresh()  # the first look: a controller's, before anything moved
+    ball.position = (0.0, 0.0, 0.0)  # then it moves once and stays
+    system, ctx = CollisionSystem(world), context(world)
+    assert [type(e) for e in run(system, ctx)] == [TriggerEntered]
+    assert [type(e) for e in run(system, ctx)] == [TriggerStayed]
