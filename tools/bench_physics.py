@@ -12,6 +12,8 @@ stand on (a big collider outside the grid):
   looked up for the movers and the narrow phase tests the pairs they are in (the Python
   loop that moves them is timed on its own row: that is the game's cost, not the step's),
   and the broad phase alone (the grid look-ups, no exact tests) on another;
+- ``a collider spawned``: an entity with a collider made, then a step (esper's query
+  made again, the new collider fitted and looked up; the others keep their rows);
 - ``baseline``: a hand-written numpy test of every pair's bounding spheres (no grid,
   candidates only, no exact test), the approach whose cost grows with the square of the
   count; above ``--baseline-limit`` colliders it is left out;
@@ -117,6 +119,15 @@ def bench(
 
         out["10% moving: broad phase alone"] = median_ms(broad, runs, move_and_place, clock)
         out["contacts per step"] = float(len(scene.step().a))
+        spawned: list[int] = []
+
+        def spawn() -> None:
+            where = (float(rng.uniform(0, 10)), 1.0, float(rng.uniform(0, 10)))
+            box = Collider(size=(2.0, 2.0, 2.0))
+            spawned.append(world.create_entity(Transform(position=where), box))
+            scene.step()
+
+        out["a collider spawned (and a step)"] = median_ms(spawn, runs, lambda: None, clock)
         if count <= baseline_limit:
             out["baseline: all pairs' spheres"] = median_ms(
                 lambda: sphere_pairs(world), runs, lambda: None, clock
@@ -187,8 +198,9 @@ def bench_bodies(count: int, runs: int, clock: Clock = time.thread_time) -> dict
 def sphere_pairs(world: World) -> int:
     """Every pair's bounding spheres in numpy, by rows of the pair matrix."""
     found = physics_scene(world).colliders
-    centres = (found.lows + found.highs) / 2.0
-    radii = np.linalg.norm(found.highs - found.lows, axis=1) / 2.0
+    live = found.live  # rows of colliders that went are empty boxes: not there
+    centres = (found.lows[live] + found.highs[live]) / 2.0
+    radii = np.linalg.norm(found.highs[live] - found.lows[live], axis=1) / 2.0
     total = 0
     step = max(1, 4_000_000 // max(len(centres), 1))
     for start in range(0, len(centres), step):

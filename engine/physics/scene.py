@@ -79,7 +79,7 @@ class PhysicsScene:
         self._changes = _Changes()
         self._watched: dict[int, Collider] = {}
         self.capsules: dict[int, Collider] = {}  # characters' own capsules, by entity
-        self._members: list[tuple[int, Transform, Collider]] = []  # what was gathered
+        self._members: list[tuple[int, Collider]] = []  # what was gathered
         self._moved_ever = np.zeros(0, dtype=bool)  # per row: reported in pairs
         self._pairs = np.zeros(0, dtype=np.int64)  # last step's touching pair keys (entities)
         self._resting: tuple[np.ndarray, Contacts] | None = None  # pair keys (rows), answers

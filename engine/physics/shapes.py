@@ -92,7 +92,7 @@ class ColliderSet:
     world: Shapes = field(default_factory=lambda: Shapes.zeros(0))
     lows: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     highs: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
-    slots: dict[tuple[int, int], int] = field(default_factory=dict)  # (entity, id) -> row
+    slots: dict[int, int] = field(default_factory=dict)  # id(collider) -> row
     free: list[int] = field(default_factory=list)
     revision: int = 0
 
@@ -159,19 +159,20 @@ class Layers:
         return out
 
 
-Member = tuple[int, Transform, Collider]
+Member = tuple[int, Collider]
 
 
 def members(world: World, capsules: dict[int, Collider]) -> list[Member]:
-    """Every (entity, transform, collider) a world's physics knows: its colliders, and
-    every character without one as its capsule (kept in ``capsules`` by entity, so it
-    stays the same object, and never added to the world: a saved scene does not get it)."""
-    found: list[Member] = [(e, t, c) for e, (t, c) in world.query(Transform, Collider)]
+    """Every (entity, collider) a world's physics knows: its colliders (esper's cached
+    list, one component: cheaper to remake than a query of two), and every character
+    without one as its capsule (kept in ``capsules`` by entity, so it stays the same
+    object, and never added to the world: a saved scene does not get it)."""
+    found: list[Member] = list(world.component_list(Collider))
     characters = set()
-    for entity, (transform, character) in world.query(Transform, Character):
+    for entity, character in world.component_list(Character):
         if world.try_component(entity, Collider) is None:
             characters.add(entity)
-            found.append((entity, transform, _capsule(capsules, entity, character)))
+            found.append((entity, _capsule(capsules, entity, character)))
     for gone in [e for e in capsules if e not in characters]:
         del capsules[gone]
     return found
@@ -186,40 +187,75 @@ def collect(
     current: list[Member],
     refit: set[int] = frozenset(),  # type: ignore[assignment]
 ) -> np.ndarray:
-    """Bring ``found`` to the ``current`` members: new colliders take rows and are fitted,
-    gone ones free theirs, kept ones are left as they are (but those whose ids are in
-    ``refit``, assigned to, are fitted again). Returns every row that changed; their
-    shapes are placed."""
-    store = world.transforms
-    now = {
-        (entity, id(collider)): (entity, transform, collider)
-        for entity, transform, collider in current
-    }
-    gone = [row for key, row in found.slots.items() if key not in now]
-    for key in [key for key in found.slots if key not in now]:
-        del found.slots[key]
+    """Bring ``found`` to the ``current`` members (those with a transform): new colliders
+    take rows and are fitted, gone ones free theirs, kept ones stay as they are, but
+    those whose ids are in ``refit`` (assigned to) or whose transform was replaced are
+    fitted again. Returns every row that changed; their shapes are placed."""
+    now = {id(collider): (entity, collider) for entity, collider in current}
+    slots = found.slots
+    gone = [row for key, row in slots.items() if key not in now]
+    for key in [key for key in slots if key not in now]:
+        del slots[key]
     found.remove(gone)
     changed = list(gone)
-    fresh = [key for key in now if key not in found.slots]
-    if len(fresh) > len(found.free):
-        found.grow(max(len(fresh) - len(found.free), len(found) // 2, 16))
-    for key in fresh:
-        found.slots[key] = found.free.pop()
-    fresh_rows = {found.slots[key] for key in fresh}
-    transforms = found.transforms
-    for key, row in found.slots.items():
-        entity, transform, collider = now[key]
-        if row in fresh_rows or id(collider) in refit or transforms[row] is not transform:
-            found.rows[row] = store.adopt(transform)
-            transforms[row] = transform
-            _fit_row(world, layers, cache, source, found, row, entity, collider)
-            changed.append(row)
+    for key in [key for key in now if key not in slots] + list(refit & slots.keys()):
+        entity, collider = now[key]
+        transform = world.try_component(entity, Transform)
+        if transform is None:
+            continue  # a collider without a transform is nowhere
+        row = slots.get(key)
+        if row is None:
+            if not found.free:
+                found.grow(max(len(found) // 2, 16))
+            row = slots[key] = found.free.pop()
+        changed.append(_take_row(world, layers, cache, source, found, row, entity, collider))
+    changed += _replaced_transforms(world, layers, cache, source, found)
     if changed:
         found.revision += 1
     rows = np.unique(np.array(changed, dtype=np.int64))
-    live = rows[found.entity[rows] >= 0]
-    place(found, world, live)
+    place(found, world, rows)
     return rows
+
+
+def _replaced_transforms(
+    world: World,
+    layers: Layers,
+    cache: GeometryCache,
+    source: GeometrySource | None,
+    found: ColliderSet,
+) -> list[int]:
+    """Rows whose entity's transform is no longer the one they read (a transform
+    replaced): fitted again with the entity's transform now."""
+    live = np.flatnonzero(found.live)
+    owners = world.transforms.owners(found.rows[live].tolist())
+    stale = [
+        int(row)
+        for row, owner in zip(live.tolist(), owners, strict=True)
+        if owner is not found.transforms[row]
+    ]
+    for row in stale:
+        collider = found.colliders[row]
+        assert collider is not None
+        _take_row(world, layers, cache, source, found, row, int(found.entity[row]), collider)
+    return stale
+
+
+def _take_row(
+    world: World,
+    layers: Layers,
+    cache: GeometryCache,
+    source: GeometrySource | None,
+    found: ColliderSet,
+    row: int,
+    entity: int,
+    collider: Collider,
+) -> int:
+    """Give ``row`` to an entity's collider (its transform adopted) and fit it."""
+    transform = world.component(entity, Transform)
+    found.rows[row] = world.transforms.adopt(transform)
+    found.transforms[row] = transform
+    _fit_row(world, layers, cache, source, found, row, entity, collider)
+    return row
 
 
 def _fit_row(
