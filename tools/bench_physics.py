@@ -60,6 +60,7 @@ def median_ms(
     before: Callable[[], object],
     clock: Clock = time.thread_time,
 ) -> float:
+    """The median of ``runs`` timings of ``call`` (``before`` runs untimed before each)."""
     times = []
     for _ in range(runs):
         before()
@@ -88,6 +89,7 @@ def field(world: World, count: int, rng: np.random.Generator) -> list[Transform]
 def bench(
     count: int, runs: int, baseline_limit: int, clock: Clock = time.thread_time
 ) -> dict[str, float]:
+    """Every figure of one field of ``count`` colliders (see the module)."""
     world = World()
     try:
         rng = np.random.default_rng(count)
@@ -161,6 +163,8 @@ def bench_bodies(count: int, runs: int, clock: Clock = time.thread_time) -> dict
         system = RigidBodySystem(world)
         system.process(scene_clock)  # the bodies made
         engine_ms = median_ms(lambda: system.process(scene_clock), runs, lambda: None, clock)
+        if system.bodies is not None:
+            system.bodies.close()
     finally:
         world.delete()
     client = pybullet.connect(pybullet.DIRECT)
@@ -223,6 +227,7 @@ def table(results: dict[str, dict[str, float]]) -> str:
 
 
 def main() -> int:
+    """Run the benchmark from the command line."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=7, help="timed steps per figure")
     parser.add_argument("--json", type=Path, default=None, metavar="PATH")

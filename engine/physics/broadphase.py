@@ -105,6 +105,8 @@ class GridBroadPhase:
         self._resting_pairs = self._resting_pairs[~(self.moving[a] | self.moving[b])]
 
     def _moving_pairs(self) -> np.ndarray:
+        """Pairs with a moving box: movers among themselves (their own small grid), with
+        the resting grid (looked up), and with the big boxes (tested against all)."""
         movers = np.flatnonzero(self.moving)
         if movers.size == 0:
             return np.zeros(0, dtype=np.int64)

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import logging
 import math
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 from itertools import chain
@@ -74,6 +75,9 @@ class BulletBodies:
         self.world = world
         self.bullet = load_pybullet()
         self.client = self.bullet.connect(self.bullet.DIRECT)
+        self._finalizer = weakref.finalize(
+            self, self.bullet.disconnect, physicsClientId=self.client
+        )
         self.bullet.setGravity(0.0, gravity, 0.0, physicsClientId=self.client)
         self.bodies: dict[int, _Body] = {}
         self._dt = 0.0
@@ -85,9 +89,10 @@ class BulletBodies:
         self._follows = np.zeros(0, dtype=bool)  # per collider row: a body that follows it
 
     def close(self) -> None:
-        if self.client >= 0:
-            self.bullet.disconnect(physicsClientId=self.client)
-            self.client = -1
+        """Disconnect the Bullet client (also done when this object is dropped: a scene
+        switched away from does not leave its simulation behind)."""
+        self._finalizer()
+        self.client = -1
 
     def step(self, scene: PhysicsScene, dt: float) -> None:
         """Follow the world, step Bullet by ``dt`` and write the bodies' poses back."""
@@ -156,6 +161,7 @@ class BulletBodies:
         body: RigidBody | None,
         key: tuple[Any, ...],
     ) -> _Body:
+        """A collider's Bullet body (bodies, for a mesh's chunks) at its entity's pose."""
         shapes = self._shapes(found, row, transform)
         dynamic = body is not None and body.mass > 0.0 and not body.kinematic
         mass = body.mass if dynamic and body is not None else 0.0
@@ -350,6 +356,8 @@ class RigidBodySystem(_Physics):
         self._failed = False
 
     def process(self, ctx: Any) -> None:
+        """One Bullet step of ``ctx.dt``; Bullet is started with the first body and
+        closed with the last."""
         if self._failed:
             return
         if not self.world.component_list(RigidBody):

@@ -172,3 +172,18 @@ def test_a_ball_rolls_down_a_mesh_collider_terrain_and_stays_on_it(world, monkey
     assert system.bodies is not None
     chunks = [b for b in system.bodies.bodies.values() if len(b.ids) > 1]
     assert [len(b.ids) for b in chunks] == [6]  # 16 x 16 cells, 512 triangles
+
+
+@needs_bullet
+def test_a_dropped_simulation_disconnects_its_bullet_client(world):
+    import gc
+
+    world.create_entity(Transform(), Collider(), RigidBody())
+    system = RigidBodySystem(world)
+    system.process(context(world))
+    assert system.bodies is not None
+    bullet, client = system.bodies.bullet, system.bodies.client
+    assert bullet.isConnected(physicsClientId=client)
+    del system
+    gc.collect()
+    assert not bullet.isConnected(physicsClientId=client)
