@@ -28,6 +28,7 @@ from engine.components import Material, Water
 from engine.entries import BrokenEntry, load_group
 from engine.errors import PluginError, TarnError
 from engine.gameplay.stages import STAGES, band_priority, stage_of_class
+from engine.input_map import plugin_bindings
 from engine.ordering import find_cycle, topological
 from engine.world import World
 
@@ -71,6 +72,10 @@ def _system_class(ep: EntryPoint, cls: Any) -> type[esper.Processor]:
     if not isinstance(getattr(cls, "priority", 0), int):
         raise PluginError(f"{cls.__name__}.priority must be a whole number")
     stage_of_class(cls)
+    try:
+        plugin_bindings([cls])
+    except TarnError as exc:
+        raise PluginError(str(exc)) from None
     requires = getattr(cls, "requires", ())
     if isinstance(requires, str) or not all(isinstance(r, str | type) for r in requires):
         raise PluginError(f"{cls.__name__}.requires must be a tuple of component names")
@@ -178,37 +183,50 @@ def engine_systems(
 ) -> list[tuple[esper.Processor, int]]:
     """The engine's systems that need the world or its resources, with esper priorities.
 
-    Models are turned into parts first (input stage), then things move (sway first in
-    the update), the follow camera trails what moved (late update), and the hierarchy is
-    resolved last, after anything any system spawned, moved or deleted. (Entry-point
-    systems are built with no arguments; these are not.)
+    Models are turned into parts first (input stage), then things move (sway and model
+    animation in the update), the follow camera trails what moved (late update), and the
+    hierarchy is resolved last, after anything any system spawned, moved or deleted.
+    (Entry-point systems are built with no arguments; these are not.)
     """
+    from engine.animation import AnimationSystem
     from engine.follow_camera import FollowCameraSystem
     from engine.hierarchy import HierarchySystem
+    from engine.model_cameras import ModelCameraSystem
     from engine.model_system import ModelSystem, SwaySystem
+    from engine.morphing import MorphSystem
     from engine.physics.rigid import RigidBodySystem
     from engine.physics.systems import CharacterSystem, CollisionSystem
+    from engine.skinning import SkinSystem
 
+    models = ModelSystem(world, resources)
     return [
-        (ModelSystem(world, resources), band_priority("input", 1)),
+        (models, band_priority("input", 1)),
         # Physics closes the fixed step, after the game's fixed systems said where to go.
         (CharacterSystem(world, resources), band_priority("fixed_update", LAST)),
         (RigidBodySystem(world, resources), band_priority("fixed_update", LAST + 1)),
         (CollisionSystem(world, resources), band_priority("fixed_update", LAST + 2)),
         (SwaySystem(world), band_priority("update", 0)),
+        (AnimationSystem(world, resources, models), band_priority("update", 0)),
+        (SkinSystem(world, resources, models), band_priority("late_update", 0)),
+        (MorphSystem(world, resources), band_priority("late_update", 0)),
         (FollowCameraSystem(world, resources), band_priority("late_update", LAST)),
         (HierarchySystem(world), band_priority("before_render", LAST)),
+        (ModelCameraSystem(world), band_priority("before_render", LAST + 1)),
     ]
 
 
 def engine_system_classes() -> tuple[type, ...]:
     """The classes of :func:`engine_systems` and the camera controller: always run."""
+    from engine.animation import AnimationSystem
     from engine.camera_controller import FlyCameraController
     from engine.follow_camera import FollowCameraSystem
     from engine.hierarchy import HierarchySystem
+    from engine.model_cameras import ModelCameraSystem
     from engine.model_system import ModelSystem, SwaySystem
+    from engine.morphing import MorphSystem
     from engine.physics.rigid import RigidBodySystem
     from engine.physics.systems import CharacterSystem, CollisionSystem
+    from engine.skinning import SkinSystem
 
     return (
         FlyCameraController,
@@ -217,8 +235,12 @@ def engine_system_classes() -> tuple[type, ...]:
         RigidBodySystem,
         CollisionSystem,
         SwaySystem,
+        AnimationSystem,
+        SkinSystem,
+        MorphSystem,
         FollowCameraSystem,
         HierarchySystem,
+        ModelCameraSystem,
     )
 
 

@@ -28,6 +28,8 @@ class World:
         self.name = name or f"tarn-world-{uuid.uuid4().hex[:12]}"
         self.transforms = TransformStore()
         self.said: set[str] = set()  # warnings about this world given already: each once
+        self._names: tuple[list[Any], dict[str, int]] | None = None  # entity_named's index
+        self._processors: list[esper.Processor] = []  # in running order
         esper.switch_world(self.name)
 
     def activate(self) -> None:
@@ -54,11 +56,27 @@ class World:
         return bool(esper.entity_exists(entity))
 
     def entity_named(self, name: str) -> int | None:
-        """The entity whose :class:`~engine.components.Name` is ``name`` (the first one)."""
+        """The entity whose :class:`~engine.components.Name` is ``name`` (the first one).
+
+        A dict look-up: the index is rebuilt only when esper's list of names is a new
+        one (an entity or a Name was added or removed), or a name was edited in place."""
         from engine.components import Name
 
-        for entity, found in self.query_component(Name):
-            if found.value == name:
+        names = self.component_list(Name)
+        index = self._names
+        if index is None or index[0] is not names:
+            built: dict[str, int] = {}
+            for entity, each in names:
+                built.setdefault(each.value, entity)
+            index = self._names = (names, built)
+        indexed = index[1].get(name)
+        if indexed is not None:
+            current = self.try_component(indexed, Name)
+            if current is not None and current.value == name:
+                return indexed
+        for entity, each in names:  # not indexed, or renamed in place since: scan once
+            if each.value == name:
+                self._names = None
                 return entity
         return None
 
@@ -110,8 +128,23 @@ class World:
         return list(esper.get_entities())
 
     def add_processor(self, processor: esper.Processor, priority: int = 0) -> None:
+        """Add a system at ``priority`` (higher runs first); :meth:`processors` lists
+        them in running order, as esper keeps them but through no private name."""
         self.activate()
         esper.add_processor(processor, priority)
+        self._processors = sorted(
+            [p for p in self._processors if type(p) is not type(processor)] + [processor],
+            key=lambda p: -int(getattr(p, "priority", 0)),
+        )
+
+    def remove_processor(self, processor_type: type) -> None:
+        self.activate()
+        esper.remove_processor(processor_type)
+        self._processors = [p for p in self._processors if type(p) is not processor_type]
+
+    def processors(self) -> list[esper.Processor]:
+        """The systems added through this world, in running order (highest priority first)."""
+        return list(self._processors)
 
     def process(self, *args: Any) -> None:
         self.activate()
@@ -124,6 +157,7 @@ class World:
 
     def delete(self) -> None:
         """Drop the world and everything in it; switch to the default world first."""
+        self._processors = []
         if self.name in esper.list_worlds():
             esper.switch_world("default")
             esper.delete_world(self.name)

@@ -11,12 +11,14 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import FrameType
 
-from engine.errors import TarnError
+from engine.atomic_write import save_image
+from engine.errors import TarnError, WriteError
 from engine.input_script import parse_screenshot_at
 from engine.queries import RayMask
 from engine.render.debug_views import DEBUG_VIEWS
 from game import demo, paths, play
 from game.pick import CORNER, pick_report
+from game.signals import stop_at_once_on_signals
 from game.still import StillOptions, render_still
 
 log = logging.getLogger("game")
@@ -410,10 +412,11 @@ def run_render(args: argparse.Namespace) -> int:
         debug_view=args.debug_view,
     )
     image = render_still(options)
-    try:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        image.save(args.out)
-    except (ValueError, OSError) as exc:  # an unknown suffix, a folder we cannot write
+    try:  # atomically: a failed write keeps any old file at --out whole
+        save_image(image, args.out)
+    except WriteError as exc:  # an unknown suffix, a full disk, a folder we cannot write
+        raise TarnError(f"--out {args.out}: cannot write the image ({exc.reason})") from None
+    except ValueError as exc:  # Pillow refusing the image for that format
         raise TarnError(f"--out {args.out}: cannot write the image ({exc})") from None
     print(f"wrote {args.out} ({options.size[0]}x{options.size[1]})")
     return 0
@@ -444,18 +447,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run a command; the exit status is 0, 1 (an error), 2 (usage), 130 or 143 (signals).
 
     SIGTERM unwinds like Ctrl-C, so GL objects and the window are released either way; a
-    running window turns both into a clean quit after the frame (see ``App.run``).
+    running window turns both into a clean quit after the frame (see ``App.run``). Ctrl-C
+    raises KeyboardInterrupt here whatever handler ``python -m game`` set for start-up.
     """
     previous = _install(signal.SIGTERM, _terminate)
+    previous_int = _install(signal.SIGINT, signal.default_int_handler)
     try:
         return _main(argv)
     except KeyboardInterrupt:
+        stop_at_once_on_signals()  # everything is released: a second Ctrl-C stops now
         print("interrupted (SIGINT): stopped cleanly", file=sys.stderr)
         return EXIT_SIGINT
     except Terminated:
+        stop_at_once_on_signals()
         print("terminated (SIGTERM): stopped cleanly", file=sys.stderr)
         return EXIT_SIGTERM
     finally:
+        _install(signal.SIGINT, previous_int)
         _install(signal.SIGTERM, previous)
 
 

@@ -25,14 +25,30 @@ class WorldGround:
 
     def __init__(self, world: World, heightmaps: Heightmaps) -> None:
         self.world = world
-        self.terrain = Ground(heightmaps)
+        self._terrain = Ground(heightmaps)
+        self._stale = True
 
     def refresh(self) -> None:
-        self.world.activate()
-        self.terrain.refresh()
+        """A new frame: the terrains are looked at again on the first question asked
+        (none asked, none read: a still or a game that never asks pays nothing)."""
+        self._stale = True
+
+    @property
+    def terrain(self) -> Ground:
+        if self._stale:
+            self._stale = False
+            self.world.activate()
+            self._terrain.refresh()
+        return self._terrain
 
     def height(self, x: Array | float, z: Array | float) -> Array:
-        """The highest terrain's height at each (x, z); NaN off every terrain."""
+        """The highest terrain's height at each (x, z); NaN off every terrain.
+
+        One point (plain numbers) takes the cameras' scalar path, some 25 times cheaper
+        than numpy's per-call overhead for a single value; the answer is the same."""
+        if np.ndim(x) == 0 and np.ndim(z) == 0:
+            one = self.terrain.height(float(x), float(z))
+            return np.float64(np.nan if one is None else one)  # type: ignore[return-value]
         x, z = np.broadcast_arrays(np.asarray(x, np.float64), np.asarray(z, np.float64))
         best = np.full(x.shape, np.nan)
         for surface in self.terrain.surfaces:

@@ -19,6 +19,7 @@ import numpy as np
 
 from engine.components import Mesh
 from engine.errors import ResourceError, ShaderError
+from engine.render.samplers import make_sampler
 from engine.render.target import OffscreenTarget
 from engine.resources import glsl, images, meshes
 from engine.resources.cube_faces import CubeFaces, find_cube_faces
@@ -30,6 +31,7 @@ from engine.resources.shader_check import StageCompiler
 from engine.resources.terrain_chunks import TerrainChunks, build_chunks
 from engine.resources.usage import ResourceKeys
 from engine.resources.vertex_arrays import make_vertex_array
+from engine.signal_safety import signals_deferred
 
 log = logging.getLogger(__name__)
 
@@ -38,6 +40,9 @@ PRIMITIVE_MODES = {
     "triangles": moderngl.TRIANGLES,
     "triangle_strip": moderngl.TRIANGLE_STRIP,
     "lines": moderngl.LINES,
+    "points": moderngl.POINTS,
+    "line_strip": moderngl.LINE_STRIP,
+    "line_loop": moderngl.LINE_LOOP,
 }
 CHUNKS_PREFIX = "chunks|"  # the cache key of a terrain's chunked mesh: prefix + Mesh.key()
 SHADER_STAGES: tuple[tuple[str, str], ...] = (
@@ -51,6 +56,8 @@ _STAGE_HEADER = re.compile(r"^(vertex_shader|geometry_shader|fragment_shader)\s*
 # a view's opaque depth). A material names a probe's cube map like a file's: the manager
 # hands out whatever the probe pass last drew into it.
 DYNAMIC_PREFIXES = ("probe:", "reflection:", "depth:")
+PALETTE_PREFIX = "skin:"  # a skinned part's joint palette, written by engine.skinning
+MAX_PALETTE = 256  # joints a palette holds before its first write (engine.resources.models)
 
 
 @dataclass
@@ -71,6 +78,10 @@ class GpuMesh:
     radius: float = 0.0
     low: tuple[float, float, float] = (0.0, 0.0, 0.0)
     high: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    # A second UV set (a model's TEXCOORD_1), its own buffer: most meshes have none.
+    uv1: moderngl.Buffer | None = None
+    # A skinned mesh's joint numbers and weights (8 floats a vertex), its own buffer too.
+    skin: moderngl.Buffer | None = None
 
 
 @dataclass
@@ -86,6 +97,7 @@ class TerrainMesh:
     chunks: TerrainChunks
     gpu: GpuMesh
     indirect: bool
+    serial: int = 0  # which build of this manager it is: a reloaded heightmap's is new
 
 
 @dataclass
@@ -163,10 +175,13 @@ class ResourceManager:
         self._textures: dict[tuple[str, bool], TextureEntry[moderngl.Texture]] = {}
         self._cubemaps: dict[str, TextureEntry[moderngl.TextureCube]] = {}
         self._heightmaps: dict[str, np.ndarray] = {}
+        self._heightmap_files: dict[str, Path] = {}  # what each was read from, to watch
         self._meshes: dict[str, GpuMesh] = {}
         self._terrains: dict[str, TerrainMesh] = {}
+        self._terrain_builds = 0
         self._samplers: dict[tuple[Any, ...], moderngl.Sampler] = {}
         self._dynamic: dict[str, DynamicEntry] = {}
+        self._palettes: dict[str, moderngl.Texture] = {}  # skin:<key> -> joint matrices
         self._placeholder: moderngl.TextureCube | None = None
         self._undrawn_warned: set[str] = set()
         # glMultiDrawElementsIndirect is core in OpenGL 4.3; older drivers rewrite indices.
@@ -184,7 +199,17 @@ class ResourceManager:
     # ---- textures -------------------------------------------------------------------
 
     def texture(self, name: str, repeat: bool = True) -> moderngl.Texture:
-        """A mipmapped 2D texture from PNG/JPG/TGA, bottom row first as GL expects."""
+        """A mipmapped 2D texture from PNG/JPG/TGA, bottom row first as GL expects.
+
+        A ``skin:`` key is a joint palette (:meth:`joint_palette`); identity joints until
+        the skinning system has written it.
+        """
+        if name.startswith(PALETTE_PREFIX):
+            palette = self._palettes.get(name)
+            if palette is None:
+                identity = np.tile(np.eye(4, dtype=np.float32)[:3], (MAX_PALETTE, 1, 1))
+                palette = self.joint_palette(name, identity)
+            return palette
         key = (name, repeat)
         entry = self._textures.get(key)
         if entry is None:
@@ -392,6 +417,43 @@ class ResourceManager:
             self._samplers[key] = sampler
         return sampler
 
+    def joint_palette(self, key: str, rows: np.ndarray) -> moderngl.Texture:
+        """Write a skinned mesh's joint matrices (n, 3, 4: the top rows) to its palette.
+
+        One RGBA32F texel a matrix row, three a joint, in one row of texels; read with
+        ``texelFetch`` by ``shaders/include/skinning.vert.glsl``. Made once a key (at the
+        size of the first write), then rewritten in place each frame.
+        """
+        data = np.ascontiguousarray(rows, dtype=np.float32).reshape(-1, 4)
+        palette = self._palettes.get(key)
+        if palette is None or palette.width < data.shape[0]:
+            self._check_open()
+            if palette is not None:
+                palette.release()
+            palette = self.ctx.texture((data.shape[0], 1), 4, dtype="f4")
+            palette.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            self._palettes[key] = palette
+        palette.write(data.tobytes(), viewport=(0, 0, data.shape[0], 1))
+        return palette
+
+    def release_palette(self, key: str) -> None:
+        palette = self._palettes.pop(key, None)
+        if palette is not None:
+            palette.release()
+
+    def texture_sampler(self, spec: str) -> moderngl.Sampler:
+        """A shared sampler object for a wrap and filter spec (:mod:`engine.render.samplers`).
+
+        A model file's samplers are per use of a texture, so they are bound beside the
+        shared texture for a draw, never written into it.
+        """
+        key = ("spec", spec)
+        sampler = self._samplers.get(key)
+        if sampler is None:
+            self._check_open()
+            sampler = self._samplers[key] = make_sampler(self.ctx, spec, self.anisotropy)
+        return sampler
+
     def texture_keys(self) -> list[tuple[str, bool]]:
         """The ``(name, repeat)`` keys of every cached 2D texture."""
         return list(self._textures)
@@ -438,8 +500,34 @@ class ResourceManager:
         """Heights (rows = z, columns = x) in 8-bit units, from ``.raw`` or grayscale PNG."""
         heights = self._heightmaps.get(name)
         if heights is None:
-            heights = images.load_heightmap(self.assets.find(name), self.limits)
+            path = self.assets.find(name)
+            heights = images.load_heightmap(path, self.limits)
             self._heightmaps[name] = heights
+            self._heightmap_files[name] = path
+        return heights
+
+    def heightmap_names(self) -> list[str]:
+        return list(self._heightmaps)
+
+    def heightmap_files(self, name: str) -> list[Path]:
+        _cached(self._heightmaps, name, "heightmap")
+        return [self._heightmap_files[name]]
+
+    def reload_heightmap(self, name: str) -> np.ndarray:
+        """Re-read a cached heightmap and swap it in; on error keep the old one and raise.
+
+        The meshes and terrains built from the old heights are released here, before the
+        next frame: the terrain pass looks its terrain up every frame, so it is cut into
+        chunks again from the new heights on first use, as at start-up.
+        """
+        _cached(self._heightmaps, name, "heightmap")
+        path = self.assets.find(name)
+        heights = images.load_heightmap(path, self.limits)  # raises: the old one stays
+        self._heightmaps[name] = heights
+        self._heightmap_files[name] = path
+        for key in [k for k in self._meshes if _heightmap_source(k) == name]:
+            _release_mesh(self._meshes.pop(key))
+            self._terrains.pop(key, None)
         return heights
 
     # ---- models -----------------------------------------------------------------------
@@ -501,6 +589,19 @@ class ResourceManager:
             self._check_gl(f"{_mesh_name(mesh)}: uploading the mesh buffers", gpu.vbo, gpu.ibo)
             self._meshes[key] = gpu
         return gpu
+
+    def rewrite_vertices(self, mesh: Mesh, data: meshes.MeshData) -> None:
+        """Write new vertices (same count, same layout) over ``mesh``'s uploaded ones.
+
+        For geometry that changes shape each frame (a model part's animated morph
+        targets): the buffer is kept, only its bytes change.
+        """
+        gpu = self.mesh(mesh)
+        if data.vertex_count != gpu.vertex_count:
+            raise ResourceError(
+                f"{_mesh_name(mesh)}: {data.vertex_count} vertices for a mesh of {gpu.vertex_count}"
+            )
+        gpu.vbo.write(data.interleaved().tobytes())
 
     def build_mesh_data(self, mesh: Mesh) -> meshes.MeshData:
         params = dict(mesh.params)
@@ -588,7 +689,9 @@ class ResourceManager:
             high,
         )
         self._meshes[key] = gpu  # counted, released and re-bound to new programs as any mesh
-        terrain = self._terrains[key] = TerrainMesh(chunks, gpu, self.indirect_draws)
+        self._terrain_builds += 1
+        terrain = TerrainMesh(chunks, gpu, self.indirect_draws, self._terrain_builds)
+        self._terrains[key] = terrain
         return terrain
 
     def _upload_mesh(self, data: meshes.MeshData) -> GpuMesh:
@@ -597,7 +700,13 @@ class ResourceManager:
         mode = PRIMITIVE_MODES[data.primitive]
         count = int(data.indices.size) if data.indices is not None else data.vertex_count
         centre, radius, low, high = data.bounds()
-        return GpuMesh(vbo, ibo, data.vertex_count, count, mode, {}, centre, radius, low, high)
+        gpu = GpuMesh(vbo, ibo, data.vertex_count, count, mode, {}, centre, radius, low, high)
+        if data.texcoords1 is not None:
+            gpu.uv1 = self.ctx.buffer(np.ascontiguousarray(data.texcoords1, np.float32).tobytes())
+        if data.joints is not None and data.weights is not None:
+            skin = np.hstack([data.joints, data.weights]).astype(np.float32)
+            gpu.skin = self.ctx.buffer(skin.tobytes())
+        return gpu
 
     def vertex_array(self, mesh: Mesh, program_name: str) -> moderngl.VertexArray:
         """The vertex array binding ``mesh`` to the current program called ``program_name``.
@@ -620,7 +729,11 @@ class ResourceManager:
             del gpu.vertex_arrays[program_name]
         self._clear_gl_errors()
         # Its mode is the mesh's own primitive, so vao.render() needs no argument.
-        content = [(gpu.vbo, *_vertex_format(program))]
+        content: list[tuple[Any, ...]] = [(gpu.vbo, *_vertex_format(program))]
+        if gpu.uv1 is not None and "in_texcoord1" in program:
+            content.append((gpu.uv1, "2f", "in_texcoord1"))
+        if gpu.skin is not None and "in_joints" in program:
+            content.append((gpu.skin, "4f 4f", "in_joints", "in_weights"))
         vao = make_vertex_array(self.ctx, program, content, gpu.ibo, gpu.mode)
         self._check_gl(
             lambda: f"{self._gpu_name(gpu)}: vertex array for program {program_name!r}", vao
@@ -701,21 +814,8 @@ class ResourceManager:
         if defines:
             sources = {stage: _with_defines(src, defines) for stage, src in sources.items()}
         texts = {stage: src.text for stage, src in sources.items()}
-        # Compile errors found first, stage by stage: moderngl leaks GL objects on them.
-        stage_logs = self._stage_compiler.errors(texts) if self._stage_compiler else {}
-        if stage_logs:
-            message, locations = _map_stage_logs(stage_logs, sources)
-            raise ShaderError(message, locations)
-        self._clear_gl_errors()
-        try:
-            program = self.ctx.program(
-                vertex_shader=texts["vertex_shader"],
-                geometry_shader=texts.get("geometry_shader"),
-                fragment_shader=texts["fragment_shader"],
-            )
-        except moderngl.Error as exc:
-            message, locations = _map_program_error(str(exc), sources)
-            raise ShaderError(message, locations) from None
+        with signals_deferred():  # a signal mid-compile can crash the driver: after it
+            program = self._build_program(texts, sources)
         error = self._gl_error()
         if error is not None:
             program.release()
@@ -728,6 +828,26 @@ class ResourceManager:
         for src in sources.values():
             files += [f for f in src.files if f not in files]
         return program, files
+
+    def _build_program(
+        self, texts: dict[str, str], sources: dict[str, glsl.ShaderSource]
+    ) -> moderngl.Program:
+        """Compile and link; a compile or link error is a ShaderError naming file:line."""
+        # Compile errors found first, stage by stage: moderngl leaks GL objects on them.
+        stage_logs = self._stage_compiler.errors(texts) if self._stage_compiler else {}
+        if stage_logs:
+            message, locations = _map_stage_logs(stage_logs, sources)
+            raise ShaderError(message, locations)
+        self._clear_gl_errors()
+        try:
+            return self.ctx.program(
+                vertex_shader=texts["vertex_shader"],
+                geometry_shader=texts.get("geometry_shader"),
+                fragment_shader=texts["fragment_shader"],
+            )
+        except moderngl.Error as exc:
+            message, locations = _map_program_error(str(exc), sources)
+            raise ShaderError(message, locations) from None
 
     def replace_program(
         self,
@@ -822,6 +942,7 @@ class ResourceManager:
             self._cubemaps.pop(key).texture.release()
         for key in heights:
             del self._heightmaps[key]
+            self._heightmap_files.pop(key, None)
         released = ResourceKeys(meshes, textures, cubes, heights)
         if released:
             log.debug(
@@ -882,7 +1003,10 @@ class ResourceManager:
         textures = list(self._textures.values())
         cubes = list(self._cubemaps.values())
         vaos = sum(len(g.vertex_arrays) for g in self._meshes.values())
-        mesh_bytes = sum(g.vbo.size + (g.ibo.size if g.ibo else 0) for g in self._meshes.values())
+        mesh_bytes = sum(
+            g.vbo.size + sum(b.size for b in (g.ibo, g.uv1, g.skin) if b is not None)
+            for g in self._meshes.values()
+        )
         return {
             "textures": {"count": len(textures), "bytes": sum(t.nbytes for t in textures)},
             "cubemaps": {"count": len(cubes), "bytes": sum(t.nbytes for t in cubes)},
@@ -894,6 +1018,10 @@ class ResourceManager:
                 "bytes": sum(b.size for b, _ in self._buffers.values()),
             },
             "samplers": {"count": len(self._samplers), "bytes": 0},
+            "joint_palettes": {
+                "count": len(self._palettes),
+                "bytes": sum(p.width * 16 for p in self._palettes.values()),
+            },
             "drawn_textures": {
                 "count": len(self._dynamic) + (self._placeholder is not None),
                 "bytes": sum(e.nbytes for e in self._dynamic.values()),
@@ -931,6 +1059,9 @@ class ResourceManager:
             sampler.release()
         for key in list(self._dynamic):
             self.release_dynamic(key)
+        for palette in self._palettes.values():
+            palette.release()
+        self._palettes.clear()
         if self._placeholder is not None:
             self._placeholder.release()
             self._placeholder = None
@@ -941,6 +1072,7 @@ class ResourceManager:
         self._cubemaps.clear()
         self._programs.clear()
         self._heightmaps.clear()
+        self._heightmap_files.clear()
         self._models.clear()
         self._closed = True
 
@@ -996,8 +1128,17 @@ def _release_mesh(gpu: GpuMesh) -> None:
         vao.release()
     gpu.vertex_arrays.clear()
     gpu.vbo.release()
+    for extra in (gpu.uv1, gpu.skin):
+        if extra is not None:
+            extra.release()
     if gpu.ibo is not None:
         gpu.ibo.release()
+
+
+def _heightmap_source(key: str) -> str | None:
+    """The heightmap a mesh or terrain cache key was built from (``heightmap|<source>|...``)."""
+    kind, _, rest = key.removeprefix(CHUNKS_PREFIX).partition("|")
+    return rest.partition("|")[0] if kind == "heightmap" else None
 
 
 def _mesh_name(mesh: Mesh) -> str:

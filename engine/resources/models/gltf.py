@@ -3,10 +3,12 @@
 The standard library's ``json`` and numpy do the work: accessors become numpy views of
 their buffers (any component type, stride, normalisation, sparse substitution), checked
 against the bytes that really exist before anything is allocated, so a tiny file that
-claims a billion vertices is refused instead of exhausting memory. What Tarn does not
-draw (skins, morph targets, animation, Draco or meshopt compression, KTX2 images, other
-extensions) is named in the model's warnings and the rest loads; what makes the file
-unreadable is one :class:`~engine.errors.ResourceError` naming the file and the part.
+claims a billion vertices is refused instead of exhausting memory. Each feature beyond
+the container and accessors has its own module (materials and textures, compression,
+morph targets, points and lines, instancing, skins, animation); what Tarn does not draw
+(cameras, KTX2 images, other extensions) is named in the model's warnings and the rest
+loads; what makes the file unreadable is one :class:`~engine.errors.ResourceError`
+naming the file and the part.
 
 glTF is right-handed, +Y up, in metres, like the engine's world; its texture ``v`` runs
 down the image, the engine's up, so ``v`` is flipped here. Tangents given by the file are
@@ -31,7 +33,6 @@ from engine.resources.models import geometry
 from engine.resources.models.data import (
     ModelData,
     ModelImage,
-    ModelMaterial,
     ModelNode,
     ModelPrimitive,
     embedded_image_key,
@@ -43,6 +44,26 @@ from engine.resources.models.files import (
     read_model_file,
     resolve_relative,
 )
+from engine.resources.models.gltf_animation import read_animations
+from engine.resources.models.gltf_cameras import read_cameras
+from engine.resources.models.gltf_compression import (
+    DRACO,
+    MESHOPT,
+    draco_primitive,
+    meshopt_view,
+    missing,
+)
+from engine.resources.models.gltf_instancing import node_instances
+from engine.resources.models.gltf_materials import MATERIAL_EXTENSIONS, read_material
+from engine.resources.models.gltf_morph import (
+    default_weights,
+    morph_targets,
+    morphed,
+    target_deltas,
+)
+from engine.resources.models.gltf_points import MODES as POINT_MODES
+from engine.resources.models.gltf_points import point_line_mesh
+from engine.resources.models.gltf_skin import read_skins, vertex_skin
 
 GLB_MAGIC = b"glTF"
 CHUNK_JSON = 0x4E4F534A
@@ -58,9 +79,11 @@ COMPONENTS = {  # componentType -> numpy type
 NORMALISED = {np.int8: 127.0, np.uint8: 255.0, np.int16: 32767.0, np.uint16: 65535.0}
 WIDTHS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
 MODES = {4: "triangles", 5: "triangle_strip", 6: "triangle_fan"}
-MODE_NAMES = {0: "points", 1: "lines", 2: "line loops", 3: "line strips"}
 # Extensions whose content is read (quantised attributes are plain normalised accessors).
-SUPPORTED = frozenset({"KHR_mesh_quantization", "KHR_materials_emissive_strength"})
+SUPPORTED = frozenset(
+    {"KHR_mesh_quantization", "KHR_texture_transform", "EXT_mesh_gpu_instancing"}
+    | MATERIAL_EXTENSIONS
+)
 COMPRESSION = {
     "KHR_draco_mesh_compression": "Draco-compressed meshes",
     "EXT_meshopt_compression": "meshopt-compressed buffers",
@@ -84,6 +107,7 @@ class _Reader:
         self.binary: bytes | None = None
         self.doc: dict[str, Any] = {}
         self._buffers: dict[int, bytes] = {}
+        self._decoded_views: dict[int, bytes] = {}  # meshopt-compressed views, decoded
         self._accessors: dict[tuple[int, bool], np.ndarray] = {}
         self._decoded = 0
         self._notes: dict[str, None] = {}
@@ -156,16 +180,18 @@ class _Reader:
     # ---- the document ----------------------------------------------------------------
 
     def read(self) -> ModelData:
-        doc = self.doc
         self._extensions()
-        for key, words in (("animations", "animations"), ("skins", "skins (drawn unposed)")):
-            items = doc.get(key)
-            if isinstance(items, list) and items:
-                self.note(f"{len(items)} {words}" if key == "animations" else words)
         self._images()
         self._materials()
         mesh_primitives = self._meshes()
         self._nodes(mesh_primitives)
+        self.model.cameras = read_cameras(self, self._list("cameras"))
+        self._check_cameras()
+        self.model.skins = read_skins(self, self._list("skins"), len(self.model.nodes))
+        self._check_skins()
+        self.model.animations = read_animations(
+            self, self._list("animations"), len(self.model.nodes)
+        )
         if not self.model.primitives and self._skipped:
             reasons = ", ".join(f"{n} {why}" for why, n in Counter(self._skipped).items())
             raise self.fail(f"nothing Tarn can draw: its primitives are {reasons}")
@@ -198,11 +224,9 @@ class _Reader:
             if not isinstance(name, str) or name in SUPPORTED:
                 continue
             if name in COMPRESSION:
-                self.note(COMPRESSION[name])
+                continue  # decoded where a view or primitive uses it, or a named error
             elif name == "KHR_texture_basisu":
-                self.note("KTX2 (Basis Universal) images")
-            elif name == "KHR_texture_transform":
-                self.note("texture transforms (KHR_texture_transform)")
+                self.note("KTX2 (Basis Universal) images (KHR_texture_basisu: not decoded)")
             else:
                 self.note(f"extension {name}")
 
@@ -217,6 +241,8 @@ class _Reader:
         length = _count(item.get("byteLength"), f"buffer {index}'s byteLength", self.fail, 1)
         uri = item.get("uri")
         what = f"buffer {index}"
+        if uri is None and (item.get("extensions") or {}).get(MESHOPT, {}).get("fallback"):
+            raise missing(MESHOPT, self.path)  # only compressed views name its bytes
         if uri is None:
             if self.binary is None:
                 raise self.fail(f"{what} has no uri and the file has no binary chunk")
@@ -249,6 +275,13 @@ class _Reader:
         """``(buffer, start, length, stride)`` of a buffer view, bounds checked."""
         view = self._item("bufferViews", index, where)
         what = f"bufferView {index}"
+        compressed = (view.get("extensions") or {}).get(MESHOPT)
+        if compressed is not None:
+            decoded = self._decoded_views.get(index)
+            if decoded is None:
+                decoded = meshopt_view(self, compressed, what, self.path)
+                self._decoded_views[index] = decoded
+            return decoded, 0, len(decoded), view.get("byteStride")
         data = self.buffer(view.get("buffer"), what)
         start = _count(view.get("byteOffset", 0), f"{what}'s byteOffset", self.fail, 0)
         length = _count(view.get("byteLength"), f"{what}'s byteLength", self.fail, 1)
@@ -417,74 +450,13 @@ class _Reader:
             else:
                 raise self.fail(f"image {index} has neither a uri nor a bufferView")
 
-    def _texture(self, info: Any, where: str) -> str | None:
-        """The texture key a textureInfo names, or None (KTX2 without a fallback)."""
-        if not isinstance(info, dict):
-            raise self.fail(f"{where} is not an object")
-        texture = self._item("textures", info.get("index"), where)
-        source = texture.get("source")
-        if source is None:
-            basisu = (texture.get("extensions") or {}).get("KHR_texture_basisu")
-            if isinstance(basisu, dict):
-                self.note("KTX2 (Basis Universal) images")
-                return None
-            raise self.fail(f"{where}: texture {info.get('index')} has no source image")
-        images = self.model.images
-        if not isinstance(source, int) or isinstance(source, bool) or not 0 <= source < len(images):
-            raise self.fail(f"{where} names image {source!r}, but the file has {len(images)}")
-        if info.get("texCoord", 0) != 0:
-            self.note("textures on a second texture coordinate set")
-        extensions = info.get("extensions")
-        if isinstance(extensions, dict) and "KHR_texture_transform" in extensions:
-            self.note("texture transforms (KHR_texture_transform)")
-        image = images[source]
-        if not image.key:
-            self.note("KTX2 (Basis Universal) images")
-            return None
-        return image.key
+    @property
+    def images(self) -> list[ModelImage]:
+        return self.model.images
 
     def _materials(self) -> None:
         for index, item in enumerate(self._list("materials")):
-            where = f"material {index}"
-            if not isinstance(item, dict):
-                raise self.fail(f"{where} is not an object")
-            material = ModelMaterial(name=str(item.get("name", "")))
-            pbr = item.get("pbrMetallicRoughness", {})
-            if not isinstance(pbr, dict):
-                raise self.fail(f"{where}'s pbrMetallicRoughness is not an object")
-            factor = _numbers(pbr.get("baseColorFactor", [1, 1, 1, 1]), 4, where, self.fail)
-            rgb = geometry.linear_to_srgb(np.array(factor[:3]))
-            red, green, blue = (float(c) for c in rgb)
-            material.colour = (red, green, blue, float(np.clip(factor[3], 0.0, 1.0)))
-            if "baseColorTexture" in pbr:
-                key = self._texture(pbr["baseColorTexture"], f"{where}'s baseColorTexture")
-                if key:
-                    material.textures["u_diffuse"] = key
-            if "normalTexture" in item:
-                key = self._texture(item["normalTexture"], f"{where}'s normalTexture")
-                if key:
-                    material.textures["u_bump"] = key
-            for unused in ("occlusionTexture", "emissiveTexture"):
-                if unused in item:
-                    self.note(f"{unused}s")
-            if "metallicRoughnessTexture" in pbr:
-                self.note("metallicRoughnessTextures")
-            metallic = _number(pbr.get("metallicFactor", 1.0), where, self.fail)
-            rough = _number(pbr.get("roughnessFactor", 1.0), where, self.fail)
-            material.uniforms = blinn_phong(metallic, rough)
-            mode = item.get("alphaMode", "OPAQUE")
-            if mode == "MASK":
-                cutoff = _number(item.get("alphaCutoff", 0.5), where, self.fail)
-                material.alpha_cutoff = float(np.clip(cutoff, 0.0, 1.0))
-            elif mode == "BLEND":
-                material.blend = True
-            elif mode != "OPAQUE":
-                raise self.fail(f"{where}'s alphaMode {mode!r} is not OPAQUE, MASK or BLEND")
-            material.double_sided = bool(item.get("doubleSided", False))
-            for name in item.get("extensions") or {}:
-                if name not in SUPPORTED:
-                    self.note(f"extension {name}")
-            self.model.materials.append(material)
+            self.model.materials.append(read_material(self, item, index))
 
     # ---- meshes ----------------------------------------------------------------------
 
@@ -494,9 +466,10 @@ class _Reader:
             if not isinstance(mesh, dict) or not isinstance(mesh.get("primitives"), list):
                 raise self.fail(f"mesh {index} has no primitives array")
             flat: list[int] = []
+            weights = default_weights(self, mesh, f"mesh {index}")
             for p, primitive in enumerate(mesh["primitives"]):
                 where = f"mesh {index} primitive {p}"
-                built = self._primitive(primitive, where)
+                built = self._primitive(primitive, where, weights)
                 if built is not None:
                     built.name = str(mesh.get("name", "")) or f"mesh{index}"
                     flat.append(len(self.model.primitives))
@@ -504,36 +477,29 @@ class _Reader:
             out.append(flat)
         return out
 
-    def _primitive(self, primitive: Any, where: str) -> ModelPrimitive | None:
+    def _primitive(self, primitive: Any, where: str, weights: list[float]) -> ModelPrimitive | None:
         if not isinstance(primitive, dict):
             raise self.fail(f"{where} is not an object")
         mode = primitive.get("mode", 4)
-        if mode in MODE_NAMES:
-            self.note(f"{MODE_NAMES[mode]} (only triangles are drawn)")
-            self._skipped.append(MODE_NAMES[mode])
-            return None
-        if mode not in MODES:
+        if mode not in MODES and mode not in POINT_MODES:
             raise self.fail(f"{where} has mode {mode!r}, not one glTF defines")
         extensions = primitive.get("extensions") or {}
-        for name in extensions:
-            if name in COMPRESSION:
-                self.note(COMPRESSION[name])
-                self._skipped.append(COMPRESSION[name].split(" ")[0])
-                return None
-        if primitive.get("targets"):
-            self.note("morph targets (drawn in their base shape)")
+        decoded: dict[str, np.ndarray] = {}
+        draco_indices = None
+        if DRACO in extensions:
+            decoded, draco_indices = draco_primitive(self, extensions[DRACO], where, self.path)
         attributes = primitive.get("attributes")
         if not isinstance(attributes, dict) or "POSITION" not in attributes:
             self.note("primitives without positions")
             self._skipped.append("without positions")
             return None
-        positions = self.attribute(attributes, "POSITION", (3,), where)
+        positions = self.attribute(attributes, "POSITION", (3,), where, decoded)
         count = positions.shape[0]
 
         def optional(name: str, widths: tuple[int, ...]) -> np.ndarray | None:
             if name not in attributes:
                 return None
-            values = self.attribute(attributes, name, widths, where)
+            values = self.attribute(attributes, name, widths, where, decoded)
             if values.shape[0] != count:
                 raise self.fail(
                     f"{where}: {name} has {values.shape[0]} elements but POSITION has {count}"
@@ -542,17 +508,57 @@ class _Reader:
 
         normals = optional("NORMAL", (3,))
         texcoords = optional("TEXCOORD_0", (2,))
+        texcoords1 = optional("TEXCOORD_1", (2,))
         colours = optional("COLOR_0", (3, 4))
         given_tangents = optional("TANGENT", (4,))
-        indices = None
-        if "indices" in primitive:
+        joints, joint_weights = optional("JOINTS_0", (4,)), optional("WEIGHTS_0", (4,))
+        skin = None
+        if joints is not None and joint_weights is not None:
+            skin = vertex_skin(self, joints, joint_weights, where)
+        deltas: list[dict[str, np.ndarray]] = []
+        rest_positions, rest_normals = positions, normals
+        if primitive.get("targets"):
+            deltas = target_deltas(self, primitive["targets"], count, where)
+            base = {"POSITION": positions, "NORMAL": normals, "TANGENT": given_tangents}
+            shaped = morphed(self, deltas, weights, base, where)
+            positions, normals, given_tangents = (shaped[k] for k in base)  # type: ignore[assignment]
+        indices = draco_indices
+        if indices is not None:
+            if indices.size and int(indices.max()) >= count:
+                raise self.fail(f"{where}: a Draco index is past its {count} vertices")
+        elif "indices" in primitive:
             raw = self.accessor(primitive["indices"], where, normalise=False)
             if raw.shape[1] != 1 or raw.dtype.kind != "u":
                 raise self.fail(f"{where}'s indices are not unsigned integer scalars")
             indices = raw.reshape(-1)
             if indices.size and int(indices.max()) >= count:
                 raise self.fail(f"{where}: index {int(indices.max())} is past its {count} vertices")
+        material = self._material_index(primitive, where)
+        if mode in POINT_MODES:
+            mesh = point_line_mesh(mode, positions, normals, texcoords, colours, indices)
+            return ModelPrimitive(mesh, material, unlit=normals is None)
         triangles = geometry.triangle_list(indices, count, MODES[mode])
+        mesh = build_mesh(
+            positions,
+            normals,
+            texcoords,
+            colours,
+            given_tangents,
+            triangles,
+            uv1=texcoords1,
+            skin=skin,
+        )
+        built = ModelPrimitive(mesh, material)
+        if deltas:  # kept for animated weights, in the order build_mesh left the vertices
+            flat = rest_normals is None  # build_mesh split the triangles apart
+            normals_rest = (
+                mesh.normals if rest_normals is None else geometry.normalised(rest_normals)
+            )
+            corners = triangles.astype(np.int64) if flat else None
+            built.morph = morph_targets(deltas, rest_positions, normals_rest, corners)
+        return built
+
+    def _material_index(self, primitive: dict[str, Any], where: str) -> int | None:
         material = primitive.get("material")
         if material is not None:
             if not isinstance(material, int) or not 0 <= material < len(self.model.materials):
@@ -560,13 +566,21 @@ class _Reader:
                     f"{where} names material {material!r}, but the file has "
                     f"{len(self.model.materials)}"
                 )
-        mesh = build_mesh(positions, normals, texcoords, colours, given_tangents, triangles)
-        return ModelPrimitive(mesh, material)
+        return material
 
     def attribute(
-        self, attributes: dict[str, Any], name: str, widths: tuple[int, ...], where: str
+        self,
+        attributes: dict[str, Any],
+        name: str,
+        widths: tuple[int, ...],
+        where: str,
+        decoded: dict[str, np.ndarray] | None = None,
     ) -> np.ndarray:
-        values = self.accessor(attributes[name], f"{where}'s {name}")
+        """A vertex attribute from its accessor, or from ``decoded`` (a Draco primitive)."""
+        if decoded and name in decoded:
+            values = decoded[name]
+        else:
+            values = self.accessor(attributes[name], f"{where}'s {name}")
         if values.shape[1] not in widths:
             expected = " or ".join(f"VEC{w}" for w in widths)
             raise self.fail(f"{where}: {name} is {values.shape[1]} wide, expected {expected}")
@@ -601,8 +615,14 @@ class _Reader:
                     raise self.fail(f"node {child} has two parents (or is its own): not a tree")
                 parent[child] = index
             node.children = list(children)
-            if "weights" in item:
-                self.note("morph targets (drawn in their base shape)")
+            node.instances = node_instances(self, item, f"node {index}")
+            node.skin = item.get("skin")
+            node.camera = item.get("camera")
+            if "weights" in item and "mesh" in item:
+                own = default_weights(self, item, f"node {index}")
+                mesh_item = self._item("meshes", item["mesh"], f"node {index}")
+                if own != default_weights(self, mesh_item, f"mesh {item['mesh']}"):
+                    self.note("node morph weights other than the mesh's (the mesh's are drawn)")
             self.model.nodes.append(node)
         self.model.roots = self._roots(items, parent)
         self._check_tree()
@@ -624,6 +644,30 @@ class _Reader:
         node.position = _floats3(translation)
         node.rotation = geometry.euler_xyz(rotation)
         node.scale = _floats3(scale)
+
+    def _check_cameras(self) -> None:
+        count = len(self.model.cameras)
+        for index, node in enumerate(self.model.nodes):
+            camera = node.camera
+            if camera is not None and (not isinstance(camera, int) or not 0 <= camera < count):
+                raise self.fail(f"node {index} names camera {camera!r}, but the file has {count}")
+
+    def _check_skins(self) -> None:
+        for index, node in enumerate(self.model.nodes):
+            skin = node.skin
+            if skin is None:
+                continue
+            if not isinstance(skin, int) or not 0 <= skin < len(self.model.skins):
+                raise self.fail(
+                    f"node {index} names skin {skin!r}, but the file has {len(self.model.skins)}"
+                )
+            joints = len(self.model.skins[skin].joints)
+            for p in node.primitives:
+                mesh = self.model.primitives[p].mesh
+                if mesh.joints is not None and mesh.joints.size and mesh.joints.max() >= joints:
+                    raise self.fail(
+                        f"node {index}: a vertex names a joint past skin {skin}'s {joints}"
+                    )
 
     def _roots(self, items: list[Any], parent: dict[int, int]) -> list[int]:
         scenes = self._list("scenes")
@@ -664,6 +708,8 @@ def build_mesh(
     *,
     flip_v: bool = True,
     linear_colours: bool = True,
+    uv1: np.ndarray | None = None,
+    skin: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> MeshData:
     """A MeshData in the engine's conventions from a primitive's (checked) arrays.
 
@@ -678,6 +724,8 @@ def build_mesh(
         positions = positions[corners]
         texcoords = None if texcoords is None else texcoords[corners]
         colours = None if colours is None else colours[corners]
+        uv1 = None if uv1 is None else uv1[corners]
+        skin = None if skin is None else (skin[0][corners], skin[1][corners])
         given_tangents = None
         per_face = geometry.normalised(geometry.face_normals(positions, np.arange(corners.size)))
         normals = np.repeat(per_face, 3, axis=0).astype(np.float32)
@@ -691,6 +739,10 @@ def build_mesh(
         uv = np.array(texcoords, dtype=np.float32)
         if flip_v:
             uv[:, 1] = 1.0 - uv[:, 1]
+    if uv1 is not None:
+        uv1 = np.array(uv1, dtype=np.float32)
+        if flip_v:
+            uv1[:, 1] = 1.0 - uv1[:, 1]
     if colours is None:
         rgba = np.ones((count, 4), dtype=np.float32)
     else:
@@ -714,21 +766,10 @@ def build_mesh(
         np.ascontiguousarray(uv, dtype=np.float32),
         np.ascontiguousarray(rgba, dtype=np.float32),
         np.ascontiguousarray(triangles, dtype=np.uint32),
+        texcoords1=uv1,
+        joints=None if skin is None else np.ascontiguousarray(skin[0], dtype=np.float32),
+        weights=None if skin is None else np.ascontiguousarray(skin[1], dtype=np.float32),
     )
-
-
-def blinn_phong(metallic: float, roughness: float) -> dict[str, float]:
-    """The lit shader's shininess and specular strength for a metallic-roughness surface.
-
-    Blinn-Phong's exponent for a microfacet roughness r is about 2 / r^4 - 2 (Walter et al.
-    2007); smooth metals reflect most, rough dielectrics almost nothing.
-    """
-    metallic = min(max(metallic, 0.0), 1.0)
-    roughness = min(max(roughness, 0.0), 1.0)
-    r = max(roughness, 0.05)
-    shininess = float(np.clip(2.0 / r**4 - 2.0, 1.0, 256.0))
-    specular = float((1.0 - roughness) ** 2 * (0.04 + 0.96 * metallic) + 0.04)
-    return {"u_shininess": shininess, "u_specular": min(specular, 1.0)}
 
 
 def _count(value: Any, what: str, fail: Callable[[str], ResourceError], minimum: int) -> int:
