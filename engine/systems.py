@@ -194,11 +194,17 @@ def engine_systems(
     from engine.model_cameras import ModelCameraSystem
     from engine.model_system import ModelSystem, SwaySystem
     from engine.morphing import MorphSystem
+    from engine.physics.rigid import RigidBodySystem
+    from engine.physics.systems import CharacterSystem, CollisionSystem
     from engine.skinning import SkinSystem
 
     models = ModelSystem(world, resources)
     return [
         (models, band_priority("input", 1)),
+        # Physics closes the fixed step, after the game's fixed systems said where to go.
+        (CharacterSystem(world, resources), band_priority("fixed_update", LAST)),
+        (RigidBodySystem(world, resources), band_priority("fixed_update", LAST + 1)),
+        (CollisionSystem(world, resources), band_priority("fixed_update", LAST + 2)),
         (SwaySystem(world), band_priority("update", 0)),
         (AnimationSystem(world, resources, models), band_priority("update", 0)),
         (SkinSystem(world, resources, models), band_priority("late_update", 0)),
@@ -218,11 +224,16 @@ def engine_system_classes() -> tuple[type, ...]:
     from engine.model_cameras import ModelCameraSystem
     from engine.model_system import ModelSystem, SwaySystem
     from engine.morphing import MorphSystem
+    from engine.physics.rigid import RigidBodySystem
+    from engine.physics.systems import CharacterSystem, CollisionSystem
     from engine.skinning import SkinSystem
 
     return (
         FlyCameraController,
         ModelSystem,
+        CharacterSystem,
+        RigidBodySystem,
+        CollisionSystem,
         SwaySystem,
         AnimationSystem,
         SkinSystem,

@@ -97,7 +97,10 @@ class Frame:
         ``SUN`` (and ``SUN_SHADOWS`` when its maps were drawn for this frame).
         """
         if self.shadow_caster:
-            return f"{material_program.partition('#')[0]}@{SHADOW_CASTER_FRAGMENT}"
+            # The material's own vertex stage (skinned@lit: skinned.vert) and its defines.
+            program, _, defines = material_program.partition("#")
+            vertex = program.split("@", 1)[0]
+            return f"{vertex}@{SHADOW_CASTER_FRAGMENT}" + (f"#{defines}" if defines else "")
         fragment = DEBUG_FRAGMENTS.get(self.debug_view)
         if fragment is not None:
             # skinned@lit#MODEL_UV1: keep skinned.vert and the variant's defines.

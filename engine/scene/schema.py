@@ -26,6 +26,8 @@ from engine.components import (
     Animation,
     Antialiasing,
     Camera,
+    Character,
+    Collider,
     Follow,
     Light,
     Material,
@@ -35,6 +37,7 @@ from engine.components import (
     PassSettings,
     ReflectionProbe,
     Reflective,
+    RigidBody,
     ScreenImage,
     ScreenText,
     Skybox,
@@ -445,6 +448,15 @@ def _check_sun(values: dict[str, Any]) -> None:
         raise Invalid("a direction that is not zero", values["direction"], subpath=("direction",))
 
 
+def _check_character(values: dict[str, Any]) -> None:
+    if values["height"] < 2.0 * values["radius"]:
+        raise Invalid(
+            f"a height of at least twice the radius ({2.0 * values['radius']})",
+            values["height"],
+            subpath=("height",),
+        )
+
+
 COMPONENT_SPECS: tuple[ComponentSpec, ...] = (
     component_spec(
         "transform",
@@ -535,6 +547,22 @@ COMPONENT_SPECS: tuple[ComponentSpec, ...] = (
         "image",
         ScreenImage,
         doc="an image over the picture (an icon): anchored, sized in points, drawn by hud",
+    ),
+    component_spec(
+        "collider",
+        Collider,
+        doc="a shape that touches others: contacts, or a trigger's enter and exit events",
+    ),
+    component_spec(
+        "character",
+        Character,
+        check=_check_character,
+        doc="a capsule walked by the game: slides, climbs steps, falls and jumps",
+    ),
+    component_spec(
+        "rigid_body",
+        RigidBody,
+        doc="a body pybullet moves (the physics extra): falls, bounces, rests",
     ),
     component_spec(
         "pass_settings",
