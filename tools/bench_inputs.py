@@ -30,7 +30,12 @@ from tools.hostile_files import (  # noqa: E402
     blank_png,
     fifo,
     header_only_png,
+    many_faces_obj,
+    many_nodes_gltf,
+    node_chain_gltf,
     scene_with,
+    scene_with_long_text,
+    scene_with_model,
     sky_with,
     sparse_file,
 )
@@ -62,6 +67,28 @@ def with_heightmap(name: str, make: Callable[[Path], object]) -> Callable[[Path]
     return build
 
 
+def with_model(name: str, make: Callable[[Path], object]) -> Callable[[Path], list[str]]:
+    def build(folder: Path) -> list[str]:
+        make(folder / name)
+        return ["--scene", str(scene_with_model(folder, name))]
+
+    return build
+
+
+def with_long_text(field: str, chars: int) -> Callable[[Path], list[str]]:
+    def build(folder: Path) -> list[str]:
+        return ["--scene", str(scene_with_long_text(folder, field, chars))]
+
+    return build
+
+
+def with_size(size: str) -> Callable[[Path], list[str]]:
+    def build(folder: Path) -> list[str]:
+        return ["--scene", str(scene_with(folder)), "--size", size]
+
+    return build
+
+
 CASES: dict[str, Callable[[Path], list[str]]] = {
     "a good render (the yardstick)": lambda folder: ["--scene", str(scene_with(folder))],
     "texture 12000x12000 PNG (140 KB)": with_texture(lambda p: blank_png(p, 12000, 12000)),
@@ -72,6 +99,16 @@ CASES: dict[str, Callable[[Path], list[str]]] = {
     "--skybox face 12000x12000": with_face(lambda p: blank_png(p, 12000, 12000, colour_type=2)),
     "heightmap .raw of 50 MB": with_heightmap("big.raw", lambda p: sparse_file(p, 50_000_000)),
     "scene file that is a FIFO": lambda folder: ["--scene", str(fifo(folder / "level.toml"))],
+    # budgets by work, not by bytes (issue 23 point 5)
+    "glTF of 10^6 nodes (35 MB)": with_model("many.gltf", lambda p: many_nodes_gltf(p, 10**6)),
+    "glTF node chain 100,000 deep": with_model("chain.gltf", lambda p: node_chain_gltf(p, 10**5)),
+    "OBJ of 10^7 faces (80 MB)": with_model("faces.obj", lambda p: many_faces_obj(p, 10**7)),
+    "scene description of 15 MB": with_long_text("description", 15_000_000),
+    "entity name of 10 MB": with_long_text("name", 10_000_000),
+    "heightmap .raw 4097x4097 (the old maximum)": with_heightmap(
+        "max.raw", lambda p: sparse_file(p, 4097 * 4097)
+    ),
+    "--size 8192x8192": with_size("8192x8192"),
 }
 
 
@@ -90,9 +127,11 @@ def run_child(command: list[str], cwd: Path, timeout: float) -> dict[str, Any]:
     }
 
 
-def bench_cases(repo: Path, runs: int, timeout: float) -> dict[str, dict[str, Any]]:
+def bench_cases(repo: Path, runs: int, timeout: float, only: str = "") -> dict[str, dict[str, Any]]:
     results: dict[str, dict[str, Any]] = {}
     for name, build in CASES.items():
+        if only and only not in name and not name.startswith("a good render"):
+            continue
         samples = []
         for _ in range(runs):
             folder = Path(tempfile.mkdtemp(prefix="tarn-inputs-"))
@@ -151,16 +190,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repo", type=Path, default=REPO, help="checkout whose game to run")
     parser.add_argument("--mesh-sizes", default="1025,2049", help="heightmap sides, or ''")
     parser.add_argument("--json", type=Path, default=None)
+    parser.add_argument("--only", default="", help="run only cases whose name holds this")
     args = parser.parse_args(argv)
     repo = args.repo.resolve()
-    cases = bench_cases(repo, max(1, args.runs), args.timeout)
+    cases = bench_cases(repo, max(1, args.runs), args.timeout, args.only)
     print(f"python -m game render refusing hostile files ({repo}), medians of {args.runs}")
-    print(f"{'case':<44}{'exit':>6}{'s':>8}{'peak MiB':>10}  one line, no traceback")
+    print(f"{'case':<46}{'exit':>6}{'s':>8}{'peak MiB':>10}  one line, no traceback")
     for name, row in cases.items():
         exit_text = "hung" if row["timed_out"] else str(row["returncode"])
         clean = row["stderr_lines"] <= 1 and not row["traceback"]
         print(
-            f"{name:<44}{exit_text:>6}{row['seconds']:>8.2f}{row['peak_rss_mb']:>10.0f}  "
+            f"{name:<46}{exit_text:>6}{row['seconds']:>8.2f}{row['peak_rss_mb']:>10.0f}  "
             f"{'yes' if clean else 'NO'}"
         )
     sizes = [int(s) for s in args.mesh_sizes.split(",") if s.strip()]

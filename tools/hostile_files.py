@@ -186,3 +186,99 @@ def _mount(args: list[str]) -> None:
     result = subprocess.run(["mount", *args], capture_output=True, text=True)
     if result.returncode != 0:
         raise CannotArrange(f"mount {' '.join(args)}: {result.stderr.strip()}")
+
+
+# ---- small files that ask for a lot of work: node trees, chains, faces, long strings --
+
+# One triangle in a data: URI buffer (three float32 positions), for node files to name.
+_TRIANGLE_URI = (
+    "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"
+)
+
+
+def _gltf_head(nodes_key_first: bool = False) -> str:
+    return (
+        '{"asset":{"version":"2.0"},'
+        f'"buffers":[{{"byteLength":36,"uri":"{_TRIANGLE_URI}"}}],'
+        '"bufferViews":[{"buffer":0,"byteLength":36}],'
+        '"accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3",'
+        '"min":[0,0,0],"max":[1,1,0]}],'
+        '"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],'
+    )
+
+
+def many_nodes_gltf(path: Path, count: int) -> Path:
+    """A glTF of ``count`` sibling nodes, each drawing one triangle (~35 bytes a node),
+    written in pieces so the test process never holds the text."""
+    with open(path, "w") as out:
+        out.write(_gltf_head() + '"nodes":[')
+        piece = ",".join(['{"mesh":0,"translation":[1,2,3]}'] * 1000)
+        for block in range(count // 1000):
+            out.write(("," if block else "") + piece)
+        rest = count % 1000
+        if rest:
+            out.write(("," if count >= 1000 else "") + ",".join(['{"mesh":0}'] * rest))
+        out.write("]}")
+    return path
+
+
+def node_chain_gltf(path: Path, depth: int) -> Path:
+    """A glTF whose nodes form one chain ``depth`` long: node i's only child is node i+1."""
+    with open(path, "w") as out:
+        out.write(_gltf_head() + '"nodes":[')
+        for start in range(0, depth, 1000):
+            items = []
+            for index in range(start, min(depth, start + 1000)):
+                child = f',"children":[{index + 1}]' if index + 1 < depth else ""
+                items.append(f'{{"mesh":0{child}}}')
+            out.write(("," if start else "") + ",".join(items))
+        out.write("]}")
+    return path
+
+
+def many_faces_obj(path: Path, faces: int) -> Path:
+    """An OBJ of three vertices and ``faces`` copies of the one triangle (8 bytes a face)."""
+    with open(path, "w") as out:
+        out.write("v 0 0 0\nv 1 0 0\nv 0 1 0\n")
+        block = "f 1 2 3\n" * 10_000
+        for _ in range(faces // 10_000):
+            out.write(block)
+        out.write("f 1 2 3\n" * (faces % 10_000))
+    return path
+
+
+MODEL_SCENE = """\
+[scene]
+name = "hostile model"
+version = 1
+passes = ["lit"]
+
+[[entities]]
+name = "camera"
+camera = {{ position = [0.0, 0.0, 6.0] }}
+
+[[entities]]
+name = "thing"
+transform = {{}}
+model = {{ source = "{model}" }}
+"""
+
+
+def scene_with_model(folder: Path, model: str) -> Path:
+    """``level.toml`` in ``folder`` drawing the model file ``model`` (beside it)."""
+    path = folder / "level.toml"
+    path.write_text(MODEL_SCENE.format(model=model))
+    return path
+
+
+def scene_with_long_text(folder: Path, field: str, chars: int) -> Path:
+    """A good scene whose scene ``description`` or first entity ``name`` is ``chars`` long."""
+    path = scene_with(folder)
+    text = path.read_text()
+    long = "x" * chars
+    if field == "description":
+        text = text.replace('name = "hostile"\n', f'name = "hostile"\ndescription = "{long}"\n')
+    else:
+        text = text.replace('name = "camera"', f'name = "{long}"', 1)
+    path.write_text(text)
+    return path

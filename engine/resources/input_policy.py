@@ -58,6 +58,12 @@ class InputLimits:
     driver's ``GL_MAX_TEXTURE_SIZE`` and ``GL_MAX_CUBE_MAP_TEXTURE_SIZE`` (see
     :meth:`for_context`); a heightmap is at most ``max_heightmap_side`` samples a side,
     which also caps a ``.raw`` file at that side squared.
+
+    The rest budget work, not bytes, since a small file can ask for a great deal of it:
+    model nodes, tree depth, vertices and indices (checked from a file's counts before
+    arrays are built), the characters of a scene's names and description (checked in the
+    text before TOML is parsed), the pixels of a render target (``--size``), and the GPU
+    bytes of one heightmap's mesh (from its side, before the mesh is built or uploaded).
     """
 
     scene_bytes: int = 16 * MiB
@@ -69,6 +75,14 @@ class InputLimits:
     max_texture_size: int = 16384
     max_cube_size: int = 16384
     max_heightmap_side: int = 4097
+    max_model_nodes: int = 50_000  # an entity each in the world: ~65 us apiece
+    max_model_depth: int = 256  # parent links from a root to its deepest node
+    max_model_vertices: int = 4 * 1024 * 1024  # one model, all primitives (~80 bytes each)
+    max_model_indices: int = 12 * 1024 * 1024  # one model's triangle corners (4 Mi triangles)
+    max_name_chars: int = 256  # an entity's name
+    max_description_chars: int = 4096  # a scene's description: no scene string is longer
+    max_render_pixels: int = 4096 * 4096  # one render target (--size), width x height
+    heightmap_gpu_bytes: int = 512 * MiB  # one heightmap's vertex and index buffers
 
     def file_bytes(self, kind: FileKind) -> int:
         """The size cap for one file of ``kind`` (a ``.raw`` heightmap: side squared)."""
@@ -123,6 +137,27 @@ class InputLimits:
             if name in from_environ and name in values:
                 merged[name] = min(from_environ[name], values[name])
         return cls(**merged)
+
+
+def limit_hint(field: str) -> str:
+    """How a person raises the limit ``field`` for one run: its environment variable."""
+    return f"{ENV_PREFIX}{field.upper()}"
+
+
+def over_limit(what: str, found: int, field: str, limits: InputLimits, unit: str = "") -> str:
+    """``what`` is ``found``, over the limit ``field`` holds, and how to raise it: the one
+    wording every work budget reports (a count checked before the work it would cost)."""
+    limit = int(getattr(limits, field))
+    unit = f" {unit}" if unit else ""
+    return f"{what} is {found:,}{unit}, over the limit of {limit:,} ({limit_hint(field)} raises it)"
+
+
+def check_budget(
+    path: str | Path, what: str, found: int, field: str, limits: InputLimits, unit: str = ""
+) -> None:
+    """Refuse the file at ``path`` when ``found`` is over the limit ``field`` of ``limits``."""
+    if found > int(getattr(limits, field)):
+        raise InputError(Path(path), over_limit(what, found, field, limits, unit))
 
 
 def default_limits() -> InputLimits:

@@ -540,7 +540,7 @@ class ResourceManager:
         entry = self._models.get(name)
         if entry is None:
             self._check_open()
-            data = load_model(self.assets, name)
+            data = load_model(self.assets, name, self.limits)
             if data.warnings:
                 log.warning("%s: not drawn: %s", data.files[0], "; ".join(data.warnings))
             entry = ModelEntry(data, list(data.files))
@@ -563,7 +563,7 @@ class ResourceManager:
         first use; :attr:`model_revision` grows, so the model system rebuilds the parts.
         """
         old = _cached(self._models, name, "model")
-        data = load_model(self.assets, name)
+        data = load_model(self.assets, name, self.limits)
         if data.warnings and data.warnings != old.data.warnings:
             log.warning("%s: not drawn: %s", data.files[0], "; ".join(data.warnings))
         self._models[name] = ModelEntry(data, list(data.files), old.generation + 1)

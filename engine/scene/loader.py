@@ -26,7 +26,6 @@ from engine.errors import InputError, ResourceError, TarnError
 from engine.fields import (
     ASSET_WORDS,
     IDENTIFIER,
-    MAX_TEXT,
     PROBE_PREFIX,
     Invalid,
     Program,
@@ -38,7 +37,13 @@ from engine.input_map import parse_bindings
 from engine.resources.cube_faces import find_cube_faces
 from engine.resources.finder import AssetFinder
 from engine.resources.fonts import font_problem
-from engine.resources.input_policy import file_type, read_checked
+from engine.resources.input_policy import (
+    default_limits,
+    file_type,
+    limit_hint,
+    over_limit,
+    read_checked,
+)
 from engine.resources.models import load_model
 from engine.scene.document import (
     SCENE_VERSION,
@@ -50,7 +55,7 @@ from engine.scene.document import (
 )
 from engine.scene.errors import MAX_KEPT, Problem, SceneLoadError, SceneSyntaxError
 from engine.scene.schema import ENTITY_KEYS, ComponentSpec, Schema
-from engine.scene.text import MAX_DEPTH, LineIndex, document_depth, too_deep
+from engine.scene.text import MAX_DEPTH, LineIndex, document_depth, long_string, too_deep
 
 log = logging.getLogger(__name__)
 
@@ -176,6 +181,7 @@ class _Load:
         self._asset_cache: dict[tuple[str, str], str | None] = {}
         self._index = LineIndex(text)
         self._programs: set[str] | None = None
+        self.limits = default_limits()  # names' and the description's lengths
 
     # ---- the document ----------------------------------------------------------------
 
@@ -205,7 +211,9 @@ class _Load:
         return scene
 
     def _parse(self) -> dict[str, Any]:
-        """TOML text to a document, refusing nesting deeper than MAX_DEPTH first."""
+        """TOML text to a document, refusing nesting deeper than MAX_DEPTH and strings
+        longer than any scene string may be first."""
+        self._check_strings()
         line = too_deep(self.text)
         if line is None:
             try:
@@ -225,6 +233,28 @@ class _Load:
             detail=f"tables and arrays nested more than {MAX_DEPTH} deep (a scene needs at most 5)",
         )
         raise SceneSyntaxError(self.source, [problem])
+
+    def _check_strings(self) -> None:
+        """Refuse a string longer than the description limit (the longest any scene string
+        may be) before TOML parses it: a 15 MB one cost seconds and 1.9 GB."""
+        found = long_string(self.text, self.limits.max_description_chars)
+        if found is None:
+            return
+        line, length, key = found
+        field = "max_name_chars" if key == "name" else "max_description_chars"
+        what = f"{key}: a string" if key else "a string"
+        detail = over_limit(what, length, field, self.limits, "characters")
+        raise SceneSyntaxError(self.source, [Problem("", "", "", "", line=line, detail=detail)])
+
+    def _text_problem(self, where: str, key: str, value: Any, field: str, line: int | None) -> None:
+        """A name or description that is not text, or text over its limit, named so."""
+        if not isinstance(value, str):
+            self.add(where, key, "text", describe(value), line=line)
+            return
+        limit = int(getattr(self.limits, field))
+        expected = f"text of at most {limit:,} characters"
+        found, hint = f"{len(value):,} characters", f"{limit_hint(field)} raises the limit"
+        self.add(where, key, expected, found, line=line, detail=hint)
 
     def _syntax_error(self, exc: tomllib.TOMLDecodeError) -> SceneSyntaxError:
         message = str(exc)
@@ -259,8 +289,9 @@ class _Load:
                     line=line,
                 )
             elif key in ("name", "description"):
-                if not isinstance(value, str) or len(value) > MAX_TEXT * 4:
-                    self.add("scene", key, "text", describe(value), line=line)
+                field = "max_name_chars" if key == "name" else "max_description_chars"
+                if not isinstance(value, str) or len(value) > getattr(self.limits, field):
+                    self._text_problem("scene", key, value, field, line)
                 else:
                     setattr(scene, key, value)
             elif key == "version":
@@ -480,7 +511,11 @@ class _Load:
             )
             return None
         name = table.get("name")
-        if not isinstance(name, str) or not name.strip() or len(name) > MAX_TEXT:
+        if isinstance(name, str) and len(name) > self.limits.max_name_chars:
+            line = self._entity_line(index, None)
+            self._text_problem(f"entity #{index + 1}", "name", name, "max_name_chars", line)
+            return None
+        if not isinstance(name, str) or not name.strip():
             self.add(
                 f"entity #{index + 1}",
                 "name",

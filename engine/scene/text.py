@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import re
 from bisect import bisect_left, bisect_right
+from collections.abc import Iterator
 from typing import Any
 
 # Arrays and inline tables nested deeper than this are refused. The scene format's
@@ -17,8 +18,10 @@ from typing import Any
 MAX_DEPTH = 32
 
 _TOKEN = re.compile(r"\"\"\"|'''|[\"'#\[\]{}\n]")
-_BASIC = re.compile(r'(?:\\.|[^"\\\n])*"')
-_BASIC_MULTI = re.compile(r'(?:\\.|[^"\\]|"(?!""))*"""', re.S)
+# Unrolled ("normal* (special normal*)*"), not "(?:a|b)*": sre keeps a backtracking frame
+# for each repeat of an alternation, ~130 bytes a character of a 15 MB description.
+_BASIC = re.compile(r'[^"\\\n]*(?:\\.[^"\\\n]*)*"')
+_BASIC_MULTI = re.compile(r'[^"\\]*(?:(?:\\.|"(?!""))[^"\\]*)*"""', re.S)
 _LITERAL = re.compile(r"[^'\n]*'")
 
 _ENTITY_HEADER = re.compile(r"^\s*\[\[\s*entities\s*\]\]")
@@ -36,25 +39,49 @@ def too_deep(text: str, limit: int = MAX_DEPTH) -> int | None:
     Unterminated strings end at the line's end; the parser reports them properly.
     """
     depth = 0
-    line = 1
-    pos = 0
-    while True:
-        match = _TOKEN.search(text, pos)
-        if match is None:
-            return None
-        token = match.group()
-        pos = match.end()
-        if token == "\n":
-            line += 1
-        elif token in "[{":
+    for token, line, _start, _end in _tokens(text):
+        if token in "[{":
             depth += 1
             if depth > limit:
                 return line
         elif token in "]}":
             depth = max(0, depth - 1)
+    return None
+
+
+def long_string(text: str, limit: int) -> tuple[int, int, str] | None:
+    """The first string longer than ``limit`` characters: its line, length and key.
+
+    Found from the text before ``tomllib`` reads it, whose string parsing costs about
+    two seconds and the string's size several times over for 15 MB (the length counts
+    the quotes' contents as written, escapes included).
+    """
+    for token, line, start, end in _tokens(text):
+        if token[0] in "\"'" and end - start - 2 * len(token) > limit:
+            before = text[text.rfind("\n", 0, start) + 1 : start]
+            keys = re.findall(r"([A-Za-z0-9_-]+)\s*=\s*$", before[-200:])
+            return line, end - start - 2 * len(token), keys[-1] if keys else ""
+    return None
+
+
+def _tokens(text: str) -> Iterator[tuple[str, int, int, int]]:
+    """Brackets and strings outside comments: ``(token, line, start, end)`` each, in one
+    linear pass (a string's token is its opening quote; ``start`` is where that opens)."""
+    line = 1
+    pos = 0
+    while True:
+        match = _TOKEN.search(text, pos)
+        if match is None:
+            return
+        token = match.group()
+        pos = match.end()
+        if token == "\n":
+            line += 1
         elif token == "#":
             end = text.find("\n", pos)
             pos = len(text) if end < 0 else end
+        elif token in "[]{}":
+            yield token, line, match.start(), pos
         else:
             pattern = {'"': _BASIC, "'": _LITERAL, '"""': _BASIC_MULTI}.get(token)
             found: re.Match[str] | int | None
@@ -64,6 +91,7 @@ def too_deep(text: str, limit: int = MAX_DEPTH) -> int | None:
                 end = text.find("'''", pos)
                 found = None if end < 0 else end + 3
             end = _end_of(found, text, pos)
+            yield token, line, match.start(), end
             line += text.count("\n", pos, end)
             pos = end
 

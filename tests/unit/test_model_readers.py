@@ -254,7 +254,8 @@ def broken_documents() -> dict[str, tuple[dict, str]]:
                     d["accessors"][0].update(count=2**40),
                 )
             ),
-            "not believable",
+            r"its vertex count .* is 1,099,511,627,776, over the limit of 4,194,304 "
+            r"\(TARN_LIMIT_MAX_MODEL_VERTICES raises it\)",
         ),
         "bad component type": (
             changed(lambda d: d["accessors"][0].update(componentType=1)),

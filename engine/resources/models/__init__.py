@@ -12,6 +12,7 @@ from pathlib import Path
 
 from engine.errors import ResourceError
 from engine.resources.finder import AssetFinder
+from engine.resources.input_policy import InputLimits
 from engine.resources.models.data import (
     EMBEDDED_IMAGE,
     ModelData,
@@ -26,7 +27,8 @@ from engine.resources.models.files import read_model_file
 from engine.resources.models.gltf import load_gltf
 from engine.resources.models.obj import load_obj
 
-Reader = Callable[[AssetFinder, str, Path, bytes], ModelData]
+# (finder, asset name, path, bytes, limits) -> the model; limits None: the defaults.
+Reader = Callable[[AssetFinder, str, Path, bytes, InputLimits | None], ModelData]
 
 READERS: dict[str, Reader] = {".gltf": load_gltf, ".glb": load_gltf, ".obj": load_obj}
 MODEL_SUFFIXES = tuple(READERS)
@@ -46,8 +48,11 @@ __all__ = [
 ]
 
 
-def load_model(finder: AssetFinder, name: str) -> ModelData:
-    """Find and read the model ``name``; any problem is one ResourceError naming the file."""
+def load_model(finder: AssetFinder, name: str, limits: InputLimits | None = None) -> ModelData:
+    """Find and read the model ``name``; any problem is one ResourceError naming the file.
+
+    ``limits`` bound the work its counts ask for (nodes, depth, vertices, indices).
+    """
     suffix = Path(name).suffix.lower()
     reader = READERS.get(suffix)
     if reader is None:
@@ -58,7 +63,7 @@ def load_model(finder: AssetFinder, name: str) -> ModelData:
         raise ResourceError(f"model {name!r}: {path} is a folder, not a file")
     data = read_model_file(path)
     try:
-        return reader(finder, name, path, data)
+        return reader(finder, name, path, data, limits)
     except ResourceError:
         raise
     except (RecursionError, MemoryError) as exc:

@@ -28,6 +28,12 @@ import numpy as np
 
 from engine.errors import ResourceError
 from engine.resources.finder import AssetFinder
+from engine.resources.input_policy import (
+    InputLimits,
+    check_budget,
+    default_limits,
+    limit_hint,
+)
 from engine.resources.meshes import MeshData
 from engine.resources.models import geometry
 from engine.resources.models.data import (
@@ -91,18 +97,41 @@ COMPRESSION = {
 # The most decoded array data one model may make: far beyond any file the cap admits
 # honestly, and a bound on what a lying header can ask for.
 MAX_DECODED_BYTES = 1024 * 1024 * 1024
+# JSON objects a document may hold per node the limits allow: nodes, accessors, views,
+# animation channels and samplers together; past it the parse stops where it is.
+OBJECTS_PER_NODE = 4
 
 
-def load_gltf(finder: AssetFinder, name: str, path: Path, data: bytes) -> ModelData:
+def load_gltf(
+    finder: AssetFinder,
+    name: str,
+    path: Path,
+    data: bytes,
+    limits: InputLimits | None = None,
+) -> ModelData:
     """Read the glTF file ``name`` (found at ``path``, its bytes ``data``)."""
-    return _Reader(finder, name, path, data).read()
+    return _Reader(finder, name, path, data, limits).read()
+
+
+class _TooManyObjects(Exception):
+    """Raised from inside ``json.loads`` to stop a parse that passed the object budget."""
 
 
 class _Reader:
-    def __init__(self, finder: AssetFinder, name: str, path: Path, data: bytes) -> None:
+    def __init__(
+        self,
+        finder: AssetFinder,
+        name: str,
+        path: Path,
+        data: bytes,
+        limits: InputLimits | None = None,
+    ) -> None:
         self.finder = finder
         self.name = name
         self.path = path
+        self.limits = limits or default_limits()
+        self._vertices = 0  # POSITION elements so far, against max_model_vertices
+        self._indices = 0  # triangle corners so far, against max_model_indices
         self.model = ModelData(source=name, files=[path])
         self.binary: bytes | None = None
         self.doc: dict[str, Any] = {}
@@ -128,7 +157,7 @@ class _Reader:
         else:
             text = data
         try:
-            doc = json.loads(text.decode("utf-8-sig") if isinstance(text, bytes) else text)
+            doc = self._json(text.decode("utf-8-sig") if isinstance(text, bytes) else text)
         except UnicodeDecodeError as exc:
             raise self.fail(f"not UTF-8 JSON (byte {exc.start})") from None
         except json.JSONDecodeError as exc:
@@ -146,6 +175,36 @@ class _Reader:
         if not version.startswith("2."):
             raise self.fail(f"glTF {version} is not supported (only glTF 2.0)")
         self.doc = doc
+
+    def _json(self, text: str) -> Any:
+        """``json.loads``, stopped early when the document holds more objects than a model
+        within the node limit could need: a 35 MB file of 10^6 nodes took seconds and
+        300 MB to parse before its node count could be looked at.
+
+        Counting every object costs a Python call each, so it is only done when the text
+        holds more ``{`` than the budget (never fewer than its objects: a brace in a string
+        only over-counts).
+        """
+        budget = OBJECTS_PER_NODE * self.limits.max_model_nodes
+        if text.count("{") <= budget:
+            return json.loads(text)
+        seen = 0
+
+        def count(item: dict[str, Any]) -> dict[str, Any]:
+            nonlocal seen
+            seen += 1
+            if seen > budget:
+                raise _TooManyObjects
+            return item
+
+        try:
+            return json.loads(text, object_hook=count)
+        except _TooManyObjects:
+            nodes = self.limits.max_model_nodes
+            raise self.fail(
+                f"the JSON holds over {budget:,} objects, {OBJECTS_PER_NODE} for each of the "
+                f"{nodes:,} nodes a model may have ({limit_hint('max_model_nodes')} raises it)"
+            ) from None
 
     def _glb(self, data: bytes) -> bytes:
         """The JSON chunk of a .glb; the BIN chunk is kept for buffer 0."""
@@ -493,6 +552,7 @@ class _Reader:
             self.note("primitives without positions")
             self._skipped.append("without positions")
             return None
+        self._count_vertices(attributes["POSITION"], where, decoded)
         positions = self.attribute(attributes, "POSITION", (3,), where, decoded)
         count = positions.shape[0]
 
@@ -533,6 +593,7 @@ class _Reader:
             indices = raw.reshape(-1)
             if indices.size and int(indices.max()) >= count:
                 raise self.fail(f"{where}: index {int(indices.max())} is past its {count} vertices")
+        self._count_indices(indices, count, mode, where)
         material = self._material_index(primitive, where)
         if mode in POINT_MODES:
             mesh = point_line_mesh(mode, positions, normals, texcoords, colours, indices)
@@ -557,6 +618,27 @@ class _Reader:
             corners = triangles.astype(np.int64) if flat else None
             built.morph = morph_targets(deltas, rest_positions, normals_rest, corners)
         return built
+
+    def _count_vertices(self, accessor: Any, where: str, decoded: dict[str, np.ndarray]) -> None:
+        """Add a primitive's vertices to the model's total, from the accessor's count,
+        before its arrays are read or any built from them."""
+        if "POSITION" in decoded:
+            count = decoded["POSITION"].shape[0]
+        else:
+            item = self._item("accessors", accessor, f"{where}'s POSITION")
+            count = _count(item.get("count"), f"accessor {accessor}'s count", self.fail, 1)
+        self._vertices += count
+        what = f"its vertex count (at {where})"
+        check_budget(self.path, what, self._vertices, "max_model_vertices", self.limits)
+
+    def _count_indices(self, indices: np.ndarray | None, count: int, mode: int, where: str) -> None:
+        """Add a primitive's triangle corners to the model's total before they are built
+        (strips and fans become about three corners an index)."""
+        size = count if indices is None else int(indices.size)
+        corners = size if mode in (4, *POINT_MODES) else 3 * max(size - 2, 0)
+        self._indices += corners
+        what = f"its index count (at {where})"
+        check_budget(self.path, what, self._indices, "max_model_indices", self.limits)
 
     def _material_index(self, primitive: dict[str, Any], where: str) -> int | None:
         material = primitive.get("material")
@@ -590,6 +672,7 @@ class _Reader:
 
     def _nodes(self, mesh_primitives: list[list[int]]) -> None:
         items = self._list("nodes")
+        check_budget(self.path, "its node count", len(items), "max_model_nodes", self.limits)
         parent: dict[int, int] = {}
         for index, item in enumerate(items):
             if not isinstance(item, dict):
@@ -687,15 +770,19 @@ class _Reader:
         return list(dict.fromkeys(roots))
 
     def _check_tree(self) -> None:
-        """Every node reachable once from the roots (a cycle would never end)."""
+        """Every node reachable once from the roots (a cycle would never end), none deeper
+        than the depth limit: what walks the tree after this (the model system, the
+        transform store's parent links) pays for every level of it."""
         seen: set[int] = set()
-        stack = list(self.model.roots)
+        stack = [(root, 1) for root in self.model.roots]
         while stack:
-            index = stack.pop()
+            index, depth = stack.pop()
             if index in seen:
                 raise self.fail(f"node {index} is reached twice: the nodes form a cycle")
+            where = f"its node tree's depth at node {index}"
+            check_budget(self.path, where, depth, "max_model_depth", self.limits, "levels")
             seen.add(index)
-            stack.extend(self.model.nodes[index].children)
+            stack.extend((child, depth + 1) for child in self.model.nodes[index].children)
 
 
 def build_mesh(

@@ -22,6 +22,7 @@ import numpy as np
 
 from engine.errors import ResourceError
 from engine.resources.finder import AssetFinder
+from engine.resources.input_policy import InputLimits, check_budget, default_limits
 from engine.resources.meshes import MeshData
 from engine.resources.models import geometry
 from engine.resources.models.data import ModelData, ModelMaterial, ModelNode, ModelPrimitive
@@ -48,9 +49,15 @@ NORMAL_MAPS = ("map_bump", "bump", "norm")
 UNUSED_MAPS = ("map_ks", "map_ns", "map_d", "map_ka", "disp", "decal", "refl", "map_ke")
 
 
-def load_obj(finder: AssetFinder, name: str, path: Path, data: bytes) -> ModelData:
+def load_obj(
+    finder: AssetFinder,
+    name: str,
+    path: Path,
+    data: bytes,
+    limits: InputLimits | None = None,
+) -> ModelData:
     """Read the OBJ file ``name`` (found at ``path``, its bytes ``data``)."""
-    return _Reader(finder, name, path).read(data)
+    return _Reader(finder, name, path, limits).read(data)
 
 
 @dataclass
@@ -65,10 +72,13 @@ class _State:
 
 
 class _Reader:
-    def __init__(self, finder: AssetFinder, name: str, path: Path) -> None:
+    def __init__(
+        self, finder: AssetFinder, name: str, path: Path, limits: InputLimits | None = None
+    ) -> None:
         self.finder = finder
         self.name = name
         self.path = path
+        self.limits = limits or default_limits()
         self.model = ModelData(source=name, files=[path])
         self.materials: dict[str, int] = {}
         self.notes: dict[str, None] = {}
@@ -80,6 +90,7 @@ class _Reader:
     # ---- the file --------------------------------------------------------------------
 
     def read(self, data: bytes) -> ModelData:
+        self._check_counts(data)
         try:
             text = data.decode("utf-8-sig")
         except UnicodeDecodeError:
@@ -268,6 +279,22 @@ class _Reader:
 
     # ---- faces -----------------------------------------------------------------------
 
+    def _check_counts(self, data: bytes) -> None:
+        """Refuse a file whose ``v`` and ``f`` lines alone are over the model limits, from
+        a byte count of line starts, before a line is split: an 80 MB file of 10^7 faces
+        used to build 2.1 GB of lists and arrays first."""
+        positions = data.count(b"\nv ") + data.count(b"\nv\t") + data.startswith(b"v ")
+        faces = data.count(b"\nf ") + data.count(b"\nf\t") + data.startswith(b"f ")
+        limits = self.limits
+        check_budget(self.path, "its position (v) count", positions, "max_model_vertices", limits)
+        what = f"its index count ({faces:,} faces of at least 3 corners)"
+        check_budget(self.path, what, 3 * faces, "max_model_indices", limits)
+
+    def _check_corners(self, counts: np.ndarray) -> None:
+        """Refuse polygons that fan into more triangle corners than the limit allows."""
+        corners = 3 * int(np.maximum(counts - 2, 0).sum())
+        check_budget(self.path, "its index count", corners, "max_model_indices", self.limits)
+
     def _corners(self, faces: list[str], numbers: list[int]) -> tuple[np.ndarray, np.ndarray]:
         """Every face corner's (v, vt, vn) as written (0: absent) and corners per face.
 
@@ -278,8 +305,10 @@ class _Reader:
         raw = np.frombuffer(text.encode("utf-8"), dtype=np.uint8)
         space = (raw == 32) | (raw == 9) | (raw == 10) | (raw == 13)
         starts = ~space & np.concatenate([[True], space[:-1]])
-        line = np.cumsum(raw == 10)
+        line = np.cumsum(raw == 10, dtype=np.int32)  # half of int64's bytes a character
         counts = np.bincount(line[starts], minlength=len(faces)).astype(np.int64)
+        del line, space
+        self._check_corners(counts)
         total = int(counts.sum())
         slashes = text.count("/")
         doubles = text.count("//")
