@@ -16,6 +16,7 @@ from engine.errors import TarnError, WriteError
 from engine.input_script import parse_screenshot_at
 from engine.queries import RayMask
 from engine.render.debug_views import DEBUG_VIEWS
+from engine.resources.input_policy import default_limits, over_limit
 from game import demo, paths, play
 from game.pick import CORNER, pick_report
 from game.signals import stop_at_once_on_signals
@@ -55,7 +56,19 @@ def parse_size(text: str) -> tuple[int, int]:
         raise argparse.ArgumentTypeError(f"size must look like 1280x720, got {text!r}") from None
     if not (16 <= w <= 8192 and 16 <= h <= 8192):
         raise argparse.ArgumentTypeError(f"size must be 16..8192 on each side, got {text!r}")
+    check_render_pixels(w, h)
     return w, h
+
+
+def check_render_pixels(width: int, height: int) -> None:
+    """Refuse a render target over the pixel budget before a framebuffer is made: 8192 x
+    8192 took 1.8 GB and 15 s (colour, depth, the passes' own targets, the read-back)."""
+    limits = default_limits()
+    if width * height > limits.max_render_pixels:
+        what = f"{width}x{height}"
+        raise argparse.ArgumentTypeError(
+            over_limit(what, width * height, "max_render_pixels", limits, "pixels")
+        )
 
 
 def parse_vec3(text: str) -> tuple[float, float, float]:
@@ -143,7 +156,8 @@ def add_size_option(parser: argparse.ArgumentParser, what: str) -> None:
         type=parse_size,
         default=(1280, 720),
         metavar="WxH",
-        help=f"{what} in pixels, 16 to 8192 a side (default: 1280x720)",
+        help=f"{what} in pixels, 16 to 8192 a side and at most 8 Mpx, 4096x2048 "
+        "(TARN_LIMIT_MAX_RENDER_PIXELS; default: 1280x720)",
     )
 
 

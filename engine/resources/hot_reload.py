@@ -9,6 +9,10 @@ a change has settled, recompile the programs that depend on it (through ``#inclu
 or re-upload the textures, and swap them into the manager. Passes look resources up by
 name every frame, so the next frame draws with the new version and nothing else changes.
 
+Models are the exception to "everything in poll": a model file is parsed on a worker thread
+(a big one took seconds), and a later poll swaps the result in, on the GL thread, so the
+frames go on meanwhile and a pending signal is handled between them.
+
 A program that fails to compile or link leaves the last good one in place; the error,
 mapped to ``file:line`` in the file the person edited, is logged once and kept in
 :attr:`HotReloader.errors` until a later change fixes it.
@@ -18,6 +22,7 @@ from __future__ import annotations
 
 import logging
 import os
+import threading
 import time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
@@ -30,6 +35,7 @@ import moderngl
 from engine.errors import ResourceError, ShaderError
 from engine.resources import glsl
 from engine.resources.manager import SHADER_STAGES, ResourceManager
+from engine.resources.models import ModelData
 from engine.resources.watcher import DEFAULT_DEBOUNCE, DEFAULT_MAX_WAIT, PollingWatcher
 
 log = logging.getLogger(__name__)
@@ -100,6 +106,19 @@ class _Trial:
 
 
 @dataclass
+class _Parse:
+    """A model file being read on a worker thread; ``done`` is set with the result."""
+
+    key: str
+    name: str
+    started: float
+    done: threading.Event = field(default_factory=threading.Event)
+    data: ModelData | None = None
+    error: BaseException | None = None
+    again: bool = False  # the file changed again meanwhile: read it once more
+
+
+@dataclass
 class _Index:
     by_path: dict[Path, list[str]] = field(default_factory=dict)
     by_dir: dict[Path, list[str]] = field(default_factory=dict)
@@ -136,6 +155,7 @@ class HotReloader:
         self._watched: dict[str, _Watched] = {}
         self._errors: dict[str, ReloadError] = {}
         self._trials: list[_Trial] = []
+        self._parsing: dict[str, _Parse] = {}
         self._index = _Index()
         self._seen: tuple[list[str], list[tuple[str, bool]], list[str], list[str], list[str]]
         self._seen = ([], [], [], [], [])
@@ -152,8 +172,8 @@ class HotReloader:
 
     @property
     def pending(self) -> bool:
-        """True while a change was seen and is waiting out the debounce."""
-        return self._watcher.pending
+        """True while a change waits out the debounce, or a model is still being read."""
+        return self._watcher.pending or bool(self._parsing)
 
     def watched_files(self) -> frozenset[Path]:
         return self._watcher.paths
@@ -169,19 +189,21 @@ class HotReloader:
             return []
         self._finish_trials()  # a frame has been drawn since the last poll
         now = self._clock() if now is None else now
+        parsed = self._collect_parses()
         # While a change waits out its quiet period, sweep every frame: it settles sooner.
         if now - self._last_sweep < self.interval and not self._watcher.pending:
-            return []
+            return parsed
         self._last_sweep = now
         self._sync()
         changed = self._watcher.poll(now)
         if not changed:
-            return []
+            return parsed
         before = dict(self._errors)
-        reloads = [self._reload(key, changed) for key in self._affected(changed)]
+        tried = [self._reload(key, changed) for key in self._affected(changed)]
+        reloads = [reload for reload in tried if reload is not None]
         self._rebuild_index()
         self._log(reloads, before, set(changed))
-        return reloads
+        return parsed + reloads
 
     def run_frame(self, draw: Callable[[], T]) -> T:
         """Call ``draw``; if it raises right after a program swap, swap back and redraw.
@@ -201,7 +223,12 @@ class HotReloader:
         return result
 
     def close(self) -> None:
-        """Stop watching and release the programs kept for swapping back; safe twice."""
+        """Stop watching and release the programs kept for swapping back; safe twice.
+
+        A model still being read is abandoned: its thread is a daemon, so neither this nor
+        the process's exit waits for it.
+        """
+        self._parsing.clear()
         self._finish_trials()
         self._watcher.watch(())
         self._watched.clear()
@@ -314,20 +341,30 @@ class HotReloader:
 
     # ---- reloading -------------------------------------------------------------------
 
-    def _reload(self, key: str, changed: list[Path]) -> Reload:
+    def _reload(self, key: str, changed: list[Path]) -> Reload | None:
+        """Reload ``key`` now, or (a model) start reading it: None until that is done."""
         watched = self._watched[key]
-        start = time.perf_counter()
+        if watched.kind == MODEL:
+            self._start_parse(key, watched.name)
+            return None
+        return self._attempt(key, lambda: self._reload_now(watched, changed))
+
+    def _reload_now(self, watched: _Watched, changed: list[Path]) -> None:
+        if watched.kind == PROGRAM:
+            self._reload_program(watched, [p for p in changed if p in watched.all_files])
+        elif watched.kind == TEXTURE:
+            self._reload_texture(watched)
+        elif watched.kind == HEIGHTMAP:
+            self._reload_heightmap(watched)
+        else:
+            self._reload_cubemap(watched)
+
+    def _attempt(self, key: str, work: Callable[[], object], start: float | None = None) -> Reload:
+        """Run ``work`` (a reload or a swap); any failure becomes this resource's error."""
+        start = time.perf_counter() if start is None else start
+        watched = self._watched[key]
         try:
-            if watched.kind == PROGRAM:
-                self._reload_program(watched, [p for p in changed if p in watched.all_files])
-            elif watched.kind == TEXTURE:
-                self._reload_texture(watched)
-            elif watched.kind == MODEL:
-                self._reload_model(watched)
-            elif watched.kind == HEIGHTMAP:
-                self._reload_heightmap(watched)
-            else:
-                self._reload_cubemap(watched)
+            work()
         except ShaderError as exc:
             sources = self._broken_program_sources(watched.name, exc)
             return self._failed(key, str(exc), exc.locations, sources, start)
@@ -339,6 +376,68 @@ class HotReloader:
             return self._failed(key, message, [], frozenset(), start)
         self._errors.pop(key, None)
         return Reload(key, True, time.perf_counter() - start)
+
+    # ---- models: read on a worker thread, swapped in between frames --------------------
+
+    def _start_parse(self, key: str, name: str) -> None:
+        """Read model ``name`` on a worker thread; a change while it runs reads it again."""
+        running = self._parsing.get(key)
+        if running is not None:
+            running.again = True
+            return
+        job = _Parse(key, name, time.perf_counter())
+        self._parsing[key] = job
+        thread = threading.Thread(
+            target=self._read_model, args=(job,), name=f"tarn reload {name}", daemon=True
+        )
+        thread.start()
+
+    def _read_model(self, job: _Parse) -> None:
+        """The worker: CPU work only (no GL, no cache change); the GL thread reports."""
+        try:
+            job.data = self.resources.read_model(job.name)
+        except BaseException as exc:  # MemoryError too: handed to the GL thread
+            job.error = exc
+        finally:
+            job.done.set()
+
+    def _collect_parses(self) -> list[Reload]:
+        """Swap in (on this, the GL thread) every model the worker threads have read."""
+        done = [job for job in self._parsing.values() if job.done.is_set()]
+        if not done:
+            return []
+        before = dict(self._errors)
+        reloads: list[Reload] = []
+        for job in done:
+            del self._parsing[job.key]
+            watched = self._watched.get(job.key)
+            if watched is None or job.name not in self.resources.model_names():
+                continue  # released while it was read
+            if job.again:
+                self._start_parse(job.key, job.name)
+                continue
+            swap = self._swapper(watched, job)
+            reloads.append(self._attempt(job.key, swap, job.started))
+        self._rebuild_index()
+        edited = {
+            path
+            for job in done
+            if job.key in self._watched
+            for path in self._watched[job.key].all_files
+        }  # each was read for an edit
+        self._log(reloads, before, edited)
+        return reloads
+
+    def _swapper(self, watched: _Watched, job: _Parse) -> Callable[[], None]:
+        def swap() -> None:
+            if job.error is not None:
+                raise job.error
+            assert job.data is not None
+            self.resources.replace_model(watched.name, job.data)
+            watched.slow_files = frozenset(self.resources.model_files(watched.name))
+            watched.retry_dirs = frozenset()
+
+        return swap
 
     def _reload_program(self, watched: _Watched, edited: list[Path]) -> None:
         name = watched.name
@@ -356,11 +455,6 @@ class HotReloader:
                 self.resources.reload_texture(name, repeat)
                 files.update(self.resources.texture_files(name, repeat))
         watched.slow_files = frozenset(files)
-        watched.retry_dirs = frozenset()
-
-    def _reload_model(self, watched: _Watched) -> None:
-        self.resources.reload_model(watched.name)
-        watched.slow_files = frozenset(self.resources.model_files(watched.name))
         watched.retry_dirs = frozenset()
 
     def _reload_heightmap(self, watched: _Watched) -> None:

@@ -76,12 +76,13 @@ class InputLimits:
     max_cube_size: int = 16384
     max_heightmap_side: int = 4097
     max_model_nodes: int = 50_000  # an entity each in the world: ~65 us apiece
+    max_model_objects: int = 250_000  # JSON objects in one glTF: nodes, accessors, ...
     max_model_depth: int = 256  # parent links from a root to its deepest node
     max_model_vertices: int = 4 * 1024 * 1024  # one model, all primitives (~80 bytes each)
     max_model_indices: int = 12 * 1024 * 1024  # one model's triangle corners (4 Mi triangles)
     max_name_chars: int = 256  # an entity's name
     max_description_chars: int = 4096  # a scene's description: no scene string is longer
-    max_render_pixels: int = 4096 * 4096  # one render target (--size), width x height
+    max_render_pixels: int = 8 * 1024 * 1024  # --size: 3840x2160 and 4096x2048 fit
     heightmap_gpu_bytes: int = 512 * MiB  # one heightmap's vertex and index buffers
 
     def file_bytes(self, kind: FileKind) -> int:

@@ -18,13 +18,13 @@ import moderngl
 import numpy as np
 
 from engine.components import Mesh
-from engine.errors import ResourceError, ShaderError
+from engine.errors import InputError, ResourceError, ShaderError
 from engine.render.samplers import make_sampler
 from engine.render.target import OffscreenTarget
 from engine.resources import glsl, images, meshes
 from engine.resources.cube_faces import CubeFaces, find_cube_faces
 from engine.resources.finder import AssetFinder, inside, relative_path
-from engine.resources.input_policy import InputLimits
+from engine.resources.input_policy import InputLimits, MiB, limit_hint
 from engine.resources.models import ModelData, load_model, split_embedded_key
 from engine.resources.models.files import decode_image
 from engine.resources.shader_check import StageCompiler
@@ -557,13 +557,25 @@ class ResourceManager:
         return _cached(self._models, name, "model").generation
 
     def reload_model(self, name: str) -> ModelData:
-        """Re-read a cached model and swap it in; on error keep the old one and raise.
+        """Re-read a cached model and swap it in; on error keep the old one and raise."""
+        return self.replace_model(name, self.read_model(name))
+
+    def read_model(self, name: str) -> ModelData:
+        """Read a cached model's file again without touching the cache or GL.
+
+        Safe on a worker thread (the hot reloader parses there, so a big file never
+        holds up a frame); :meth:`replace_model` then swaps the result in, between frames.
+        """
+        _cached(self._models, name, "model")
+        return load_model(self.assets, name, self.limits)
+
+    def replace_model(self, name: str, data: ModelData) -> ModelData:
+        """Swap in a model read by :meth:`read_model` (on the GL thread, between frames).
 
         Its GPU meshes and embedded textures are released and rebuilt from the new data on
         first use; :attr:`model_revision` grows, so the model system rebuilds the parts.
         """
         old = _cached(self._models, name, "model")
-        data = load_model(self.assets, name, self.limits)
         if data.warnings and data.warnings != old.data.warnings:
             log.warning("%s: not drawn: %s", data.files[0], "; ".join(data.warnings))
         self._models[name] = ModelEntry(data, list(data.files), old.generation + 1)
@@ -642,12 +654,30 @@ class ResourceManager:
         if not mesh.source:
             raise ResourceError("a heightmap mesh needs a source file")
         params = mesh.params
+        heights = self.heightmap(mesh.source)
+        self._check_heightmap_budget(mesh.source, heights.shape)
         return (
-            self.heightmap(mesh.source),
+            heights,
             float(params.get("cell_size", 16.0)),
             float(params.get("height_scale", 1.25)),
             float(params.get("uv_scale", 1.0 / 16.0)),
         )
+
+    def _check_heightmap_budget(self, name: str, shape: tuple[int, ...]) -> None:
+        """Refuse a heightmap whose mesh would pass the GPU budget, before it is built: the
+        4097 x 4097 maximum peaked at 2.2 GB building 1.5 GiB of buffers, then the upload
+        failed with GL_OUT_OF_MEMORY. A vertex is VERTEX_FLOATS floats; a cell two
+        triangles of 32-bit indices (the terrain's full-detail index buffer)."""
+        rows, cols = shape[0], shape[1]
+        nbytes = rows * cols * meshes.VERTEX_FLOATS * 4 + (rows - 1) * (cols - 1) * 6 * 4
+        budget = self.limits.heightmap_gpu_bytes
+        if nbytes > budget:
+            raise InputError(
+                self._heightmap_files.get(name, Path(name)),
+                f"a {cols}x{rows} heightmap makes {nbytes / MiB:,.0f} MiB of vertex and index "
+                f"buffers, over the {budget / MiB:,.0f} MiB GPU budget for one heightmap "
+                f"({limit_hint('heightmap_gpu_bytes')} raises it)",
+            )
 
     def terrain(self, mesh: Mesh) -> TerrainMesh:
         """The heightmap ``mesh`` cut into chunks with levels of detail, uploaded once.

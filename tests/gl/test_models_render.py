@@ -174,8 +174,14 @@ def test_saving_the_model_file_reloads_it_and_a_broken_save_keeps_it(stage, root
     )
 
     def settle() -> list:
+        """Poll past the quiet period, then until the worker thread's read is swapped in."""
         done = []
         for _ in range(6):
+            clock[0] += 0.1
+            done += reloader.poll()
+        deadline = time.monotonic() + 10.0
+        while reloader.pending and time.monotonic() < deadline:
+            time.sleep(0.005)
             clock[0] += 0.1
             done += reloader.poll()
         return done

@@ -97,9 +97,6 @@ COMPRESSION = {
 # The most decoded array data one model may make: far beyond any file the cap admits
 # honestly, and a bound on what a lying header can ask for.
 MAX_DECODED_BYTES = 1024 * 1024 * 1024
-# JSON objects a document may hold per node the limits allow: nodes, accessors, views,
-# animation channels and samplers together; past it the parse stops where it is.
-OBJECTS_PER_NODE = 4
 
 
 def load_gltf(
@@ -177,15 +174,15 @@ class _Reader:
         self.doc = doc
 
     def _json(self, text: str) -> Any:
-        """``json.loads``, stopped early when the document holds more objects than a model
-        within the node limit could need: a 35 MB file of 10^6 nodes took seconds and
-        300 MB to parse before its node count could be looked at.
+        """``json.loads``, stopped early when the document holds more objects than the
+        limit: a 35 MB file of 10^6 nodes took seconds and 300 MB to parse before its node
+        count could be looked at.
 
         Counting every object costs a Python call each, so it is only done when the text
         holds more ``{`` than the budget (never fewer than its objects: a brace in a string
         only over-counts).
         """
-        budget = OBJECTS_PER_NODE * self.limits.max_model_nodes
+        budget = self.limits.max_model_objects
         if text.count("{") <= budget:
             return json.loads(text)
         seen = 0
@@ -200,10 +197,10 @@ class _Reader:
         try:
             return json.loads(text, object_hook=count)
         except _TooManyObjects:
-            nodes = self.limits.max_model_nodes
             raise self.fail(
-                f"the JSON holds over {budget:,} objects, {OBJECTS_PER_NODE} for each of the "
-                f"{nodes:,} nodes a model may have ({limit_hint('max_model_nodes')} raises it)"
+                f"its JSON holds more than {budget:,} objects (nodes, meshes, accessors, "
+                f"animation channels...), the limit ({limit_hint('max_model_objects')} "
+                "raises it)"
             ) from None
 
     def _glb(self, data: bytes) -> bytes:
