@@ -56,19 +56,20 @@ def parse_size(text: str) -> tuple[int, int]:
         raise argparse.ArgumentTypeError(f"size must look like 1280x720, got {text!r}") from None
     if not (16 <= w <= 8192 and 16 <= h <= 8192):
         raise argparse.ArgumentTypeError(f"size must be 16..8192 on each side, got {text!r}")
-    check_render_pixels(w, h)
     return w, h
 
 
-def check_render_pixels(width: int, height: int) -> None:
+def check_render_pixels(size: tuple[int, int]) -> None:
     """Refuse a render target over the pixel budget before a framebuffer is made: 8192 x
-    8192 took 1.8 GB and 15 s (colour, depth, the passes' own targets, the read-back)."""
+    8192 took 1.8 GB and 15 s (colour, depth, the passes' own targets, the read-back).
+
+    A limit, not a syntax error: one ``error:`` line and exit 1, like a file over its cap.
+    """
+    width, height = size
     limits = default_limits()
     if width * height > limits.max_render_pixels:
-        what = f"{width}x{height}"
-        raise argparse.ArgumentTypeError(
-            over_limit(what, width * height, "max_render_pixels", limits, "pixels")
-        )
+        what = f"--size {width}x{height}"
+        raise TarnError(over_limit(what, width * height, "max_render_pixels", limits, "pixels"))
 
 
 def parse_vec3(text: str) -> tuple[float, float, float]:
@@ -499,6 +500,8 @@ def _main(argv: Sequence[str] | None) -> int:
     )
     logging.getLogger("PIL").setLevel(logging.INFO)  # -v is for our logs, not PNG chunk traces
     try:
+        if args.command in COMMANDS:
+            check_render_pixels(args.size)
         if args.command == "play":
             return run_play(args)
         if args.command == "render":

@@ -22,7 +22,12 @@ from tools.hostile_files import (
     eps_as_png,
     fifo,
     header_only_png,
+    many_faces_obj,
+    many_nodes_gltf,
+    node_chain_gltf,
     scene_with,
+    scene_with_long_text,
+    scene_with_model,
     sky_with,
     sparse_file,
     truncated_png,
@@ -246,3 +251,110 @@ def test_a_good_render_stays_within_the_same_bounds(tmp_path: Path):
     )
     assert result.returncode == 0, result.stderr
     assert result.peak_rss_mb < MEMORY_LIMIT_MB
+
+
+# ---- budgets by work, not by bytes (issue 23 point 5) ---------------------------------
+# Small files that asked for minutes and gigabytes (tools/bench_inputs.py has the before
+# and after): each is refused from its counts before the work, naming the limit's variable.
+# The bound is loose for a shared 2-core machine; on a quiet one each takes about a second.
+BUDGET_TIME_LIMIT = 20.0  # seconds; before: 17 s to past 90 s
+
+
+def model_case(name: str, make: Callable[[Path], object]) -> Callable[..., tuple]:
+    def build(folder: Path) -> tuple[list[str], str]:
+        make(folder / name)
+        return ["--scene", str(scene_with_model(folder, name))], name
+
+    return build
+
+
+def text_case(field: str, chars: int) -> Callable[[Path], tuple[list[str], str]]:
+    def build(folder: Path) -> tuple[list[str], str]:
+        return ["--scene", str(scene_with_long_text(folder, field, chars))], "level.toml"
+
+    return build
+
+
+def size_case(size: str) -> Callable[[Path], tuple[list[str], str]]:
+    def build(folder: Path) -> tuple[list[str], str]:
+        return ["--scene", str(scene_with(folder)), "--size", size], f"--size {size}"
+
+    return build
+
+
+BUDGETS: dict[str, Case] = {
+    "gltf-10^6-nodes": (
+        model_case("many.gltf", lambda p: many_nodes_gltf(p, 10**6)),
+        r"its JSON holds more than 250,000 objects .*TARN_LIMIT_MAX_MODEL_OBJECTS raises it",
+    ),
+    "gltf-100000-node-chain": (
+        model_case("chain.gltf", lambda p: node_chain_gltf(p, 100_000)),
+        r"its node count is 100,000, over the limit of 50,000 "
+        r"\(TARN_LIMIT_MAX_MODEL_NODES raises it\)",
+    ),
+    "gltf-20000-deep": (
+        model_case("deep.gltf", lambda p: node_chain_gltf(p, 20_000)),
+        r"its node tree's depth at node \d+ is 257 levels, over the limit of 256 "
+        r"\(TARN_LIMIT_MAX_MODEL_DEPTH raises it\)",
+    ),
+    "obj-10^7-faces": (
+        model_case("faces.obj", lambda p: many_faces_obj(p, 10**7)),
+        r"its index count \(10,000,000 faces of at least 3 corners\) is 30,000,000, over the "
+        r"limit of 12,582,912 \(TARN_LIMIT_MAX_MODEL_INDICES raises it\)",
+    ),
+    "description-15mb": (
+        text_case("description", 15_000_000),
+        r"level\.toml:3: description: a string is 15,000,000 characters, over the limit of "
+        r"4,096 \(TARN_LIMIT_MAX_DESCRIPTION_CHARS raises it\)",
+    ),
+    "entity-name-10mb": (
+        text_case("name", 10_000_000),
+        r"name: a string is 10,000,000 characters, over the limit of 256 "
+        r"\(TARN_LIMIT_MAX_NAME_CHARS raises it\)",
+    ),
+    "heightmap-raw-4097": (
+        heightmap_case("max.raw", lambda p: sparse_file(p, 4097 * 4097)),
+        r"a 4097x4097 heightmap makes 1,409 MiB of vertex and index buffers, over the 512 MiB "
+        r"GPU budget for one heightmap \(TARN_LIMIT_HEIGHTMAP_GPU_BYTES raises it\)",
+    ),
+    "size-8192x8192": (
+        size_case("8192x8192"),
+        r"--size 8192x8192 is 67,108,864 pixels, over the limit of 8,388,608 "
+        r"\(TARN_LIMIT_MAX_RENDER_PIXELS raises it\)",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(BUDGETS))
+def test_work_over_a_budget_is_refused_before_it_starts(case: str, tmp_path: Path):
+    build, message = BUDGETS[case]
+    args, names = build(tmp_path)
+    result = run_game(
+        "render",
+        "--out",
+        str(tmp_path / "out.png"),
+        "--size",
+        "32x18",
+        *args,
+        timeout=BUDGET_TIME_LIMIT,
+    )
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert result.returncode == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("error: ") and names in lines[0], lines[0]
+    assert re.search(message, lines[0]), lines[0]
+    assert not (tmp_path / "out.png").exists()
+    assert result.peak_rss_mb < MEMORY_LIMIT_MB, f"peak RSS {result.peak_rss_mb:.0f} MiB"
+
+
+def test_a_raised_limit_lets_the_same_work_through(tmp_path: Path, monkeypatch):
+    """The variable each message names really raises that limit (a 300-deep chain draws)."""
+    node_chain_gltf(tmp_path / "deep.gltf", 300)
+    scene = scene_with_model(tmp_path, "deep.gltf")
+    monkeypatch.setenv("TARN_LIMIT_MAX_MODEL_DEPTH", "400")
+    result = run_game(
+        "render", "--out", str(tmp_path / "ok.png"), "--size", "32x18", "--scene", str(scene)
+    )
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "ok.png").exists()
