@@ -7,6 +7,7 @@ from __future__ import annotations
 import io
 import logging
 import os
+import threading
 import time
 from pathlib import Path
 
@@ -206,4 +207,61 @@ def test_saving_the_model_file_reloads_it_and_a_broken_save_keeps_it(stage, root
         assert "hot.glb: truncated .glb" in next(iter(reloader.errors.values())).message
         assert np.array_equal(stage.draw(), after)  # the last good model keeps drawing
     finally:
+        reloader.close()
+
+
+def test_a_slow_model_read_never_holds_up_a_frame(stage, root, monkeypatch):
+    """The file is read on a worker thread (a 200,000-node file froze play for 13 s): every
+    poll and frame meanwhile is quick, the old model draws, and the new one swaps in after.
+    Closing the reloader mid-read returns at once (its thread is a daemon: exit won't wait)."""
+    path = root / "models" / "slow.glb"
+    cube_builder().write_glb(path)
+    stage.world.create_entity(Transform(), Model("models/slow.glb"))
+    before = stage.draw()
+    read = stage.resources.read_model
+    release = threading.Event()
+
+    def slow_read(name: str):
+        release.wait(10.0)  # as long as the test likes: a huge file
+        return read(name)
+
+    monkeypatch.setattr(stage.resources, "read_model", slow_read)
+    clock = [0.0]
+    reloader = HotReloader(
+        stage.resources, debounce=0.05, interval=0.0, clock=lambda: clock[0], trust_mtime=False
+    )
+    try:
+        reloader.poll()  # watching the model from here
+        cube_builder(colours=True).write_glb(path)
+        os.utime(path, ns=(time.time_ns() + 10**9, time.time_ns() + 10**9))
+        slowest = 0.0
+        for _ in range(20):
+            clock[0] += 0.1
+            start = time.perf_counter()
+            assert reloader.poll() == []
+            assert np.array_equal(stage.draw(), before)  # the last good model meanwhile
+            slowest = max(slowest, time.perf_counter() - start)
+        assert reloader.pending and slowest < 1.0
+        release.set()
+        deadline = time.monotonic() + 10.0
+        reloads = []
+        while not reloads and time.monotonic() < deadline:
+            time.sleep(0.01)
+            reloads = reloader.poll()
+        assert [r.ok for r in reloads] == [True] and not reloader.pending
+        after = stage.draw()
+        blue = after[(after != 0).any(axis=2)]
+        assert (blue[:, 2] > blue[:, 1]).mean() > 0.9
+        release.clear()
+        cube_builder().write_glb(path)
+        os.utime(path, ns=(time.time_ns() + 2 * 10**9, time.time_ns() + 2 * 10**9))
+        for _ in range(6):
+            clock[0] += 0.1
+            reloader.poll()
+        assert reloader.pending
+        start = time.perf_counter()
+        reloader.close()
+        assert time.perf_counter() - start < 0.5 and not reloader.pending
+    finally:
+        release.set()
         reloader.close()

@@ -6,6 +6,7 @@ The command-line cases, with their time and memory, are in tests/gl/test_bad_fil
 
 from __future__ import annotations
 
+import dataclasses
 import time
 import tracemalloc
 from pathlib import Path
@@ -180,3 +181,15 @@ def test_the_text_scan_measures_strings_in_linear_memory():
         tracemalloc.stop()
     assert peak < 64 * 1024 * 1024
     assert long_string("a = \"short\"\nb = '''also\nshort'''\n", 10) is None
+
+
+def test_every_limit_is_in_the_readme_limits_section():
+    """Each InputLimits field's variable is documented where people look for it."""
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    section = readme.split("\n## Limits\n", 1)[1].split("\n## ", 1)[0]
+    missing = [
+        f"TARN_LIMIT_{item.name.upper()}"
+        for item in dataclasses.fields(InputLimits)
+        if f"TARN_LIMIT_{item.name.upper()}" not in section
+    ]
+    assert missing == []
