@@ -1,6 +1,10 @@
 """What hostile files cost: time and peak memory of ``python -m game render`` refusing them,
 and the peak memory of building the largest heightmap mesh the limits allow.
 
+A last row plays a scene in a window (a private Xvfb), saves its model as a 200,000-node
+file, sends SIGTERM a second later and times the exit (a reload read on the frame thread
+kept the process busy for half a minute).
+
 Each case runs the command line in a child process and reads that child's own peak
 resident memory from ``wait4``; a run past ``--timeout`` is killed and shown as such (a FIFO
 scene used to block forever). ``--repo PATH`` runs another checkout's game (say, a worktree
@@ -14,11 +18,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
+import signal
 import statistics
 import subprocess
 import sys
 import tempfile
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -40,6 +47,7 @@ from tools.hostile_files import (  # noqa: E402
     sparse_file,
 )
 from tools.measured_run import run_measured  # noqa: E402
+from tools.xvfb import XvfbError, xvfb  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -153,6 +161,57 @@ def bench_cases(repo: Path, runs: int, timeout: float, only: str = "") -> dict[s
     return results
 
 
+def bench_reload(repo: Path, nodes: int, wait: float = 1.0) -> dict[str, Any] | None:
+    """Seconds from SIGTERM to exit, ``wait`` s after the played model is saved as a file
+    of ``nodes`` nodes; and the child's exit and peak MiB. None without Xvfb."""
+    folder = Path(tempfile.mkdtemp(prefix="tarn-reload-"))
+    try:
+        with xvfb() as server:
+            many_nodes_gltf(folder / "m.gltf", 2)
+            scene = scene_with_model(folder, "m.gltf")
+            big = many_nodes_gltf(folder / "big.tmp", nodes)
+            env = {**os.environ, "DISPLAY": server.display}
+            command = [sys.executable, "-m", "game", "play", "--no-vsync", "--size", "64x36"]
+            child = subprocess.Popen(
+                [*command, "--scene", str(scene)],
+                cwd=repo,
+                env=env,
+                stdout=subprocess.PIPE,  # "first frame" is on stdout, a log line on stderr
+                stderr=subprocess.STDOUT,
+                text=True,
+            )
+            _wait_for_line(child, "first frame", 60.0)
+            time.sleep(1.0)  # watching the model from here
+            os.replace(big, folder / "m.gltf")
+            time.sleep(wait)
+            start = time.monotonic()
+            child.send_signal(signal.SIGTERM)
+            _, status, usage = os.wait4(child.pid, 0)
+            seconds = time.monotonic() - start
+            child.returncode = os.waitstatus_to_exitcode(status)
+            return {
+                "returncode": child.returncode,
+                "seconds": seconds,
+                "peak_rss_mb": usage.ru_maxrss / 1024.0,
+            }
+    except XvfbError:
+        return None
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def _wait_for_line(child: subprocess.Popen, text: str, timeout: float) -> None:
+    assert child.stdout is not None
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        line = child.stdout.readline()
+        if not line and child.poll() is not None:
+            raise RuntimeError(f"play exited {child.returncode} before its first frame")
+        if text in line:
+            return
+    raise RuntimeError(f"no {text!r} from play in {timeout} s")
+
+
 MESH_CHILD = """
 import resource, sys, time
 import numpy as np
@@ -191,6 +250,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--mesh-sizes", default="1025,2049", help="heightmap sides, or ''")
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--only", default="", help="run only cases whose name holds this")
+    parser.add_argument("--reload-nodes", type=int, default=200_000, help="0: no reload row")
     args = parser.parse_args(argv)
     repo = args.repo.resolve()
     cases = bench_cases(repo, max(1, args.runs), args.timeout, args.only)
@@ -202,6 +262,13 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"{name:<46}{exit_text:>6}{row['seconds']:>8.2f}{row['peak_rss_mb']:>10.0f}  "
             f"{'yes' if clean else 'NO'}"
+        )
+    reload = bench_reload(repo, args.reload_nodes) if args.reload_nodes > 0 else None
+    if reload is not None:
+        name = f"play: {args.reload_nodes:,}-node model saved, SIGTERM"
+        print(
+            f"{name:<46}{reload['returncode']:>6}{reload['seconds']:>8.2f}"
+            f"{reload['peak_rss_mb']:>10.0f}  (seconds from SIGTERM to exit)"
         )
     sizes = [int(s) for s in args.mesh_sizes.split(",") if s.strip()]
     meshes = bench_meshes(repo, sizes) if sizes else []
@@ -215,7 +282,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{row['peak_mb']:>10.0f}{ratio:>11.2f}"
             )
     if args.json is not None:
-        payload = {"repo": str(repo), "cases": cases, "meshes": meshes}
+        payload = {"repo": str(repo), "cases": cases, "meshes": meshes, "reload": reload}
         args.json.write_text(json.dumps(payload, indent=2) + "\n")
         print(f"wrote {args.json}")
     return 0

@@ -75,7 +75,7 @@ class InputLimits:
     max_texture_size: int = 16384
     max_cube_size: int = 16384
     max_heightmap_side: int = 4097
-    max_model_nodes: int = 50_000  # an entity each in the world: ~65 us apiece
+    max_model_nodes: int = 8192  # an entity each: 8,192 parts make a ~0.5 s frame here
     max_model_objects: int = 250_000  # JSON objects in one glTF: nodes, accessors, ...
     max_model_depth: int = 256  # parent links from a root to its deepest node
     max_model_vertices: int = 4 * 1024 * 1024  # one model, all primitives (~80 bytes each)

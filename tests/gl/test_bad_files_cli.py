@@ -289,7 +289,7 @@ BUDGETS: dict[str, Case] = {
     ),
     "gltf-100000-node-chain": (
         model_case("chain.gltf", lambda p: node_chain_gltf(p, 100_000)),
-        r"its node count is 100,000, over the limit of 50,000 "
+        r"its node count is 100,000, over the limit of 8,192 "
         r"\(TARN_LIMIT_MAX_MODEL_NODES raises it\)",
     ),
     "gltf-20000-deep": (
