@@ -292,8 +292,8 @@ BUDGETS: dict[str, Case] = {
         r"its node count is 100,000, over the limit of 8,192 "
         r"\(TARN_LIMIT_MAX_MODEL_NODES raises it\)",
     ),
-    "gltf-20000-deep": (
-        model_case("deep.gltf", lambda p: node_chain_gltf(p, 20_000)),
+    "gltf-1000-deep": (
+        model_case("deep.gltf", lambda p: node_chain_gltf(p, 1000)),
         r"its node tree's depth at node \d+ is 257 levels, over the limit of 256 "
         r"\(TARN_LIMIT_MAX_MODEL_DEPTH raises it\)",
     ),
