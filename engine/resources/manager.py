@@ -523,9 +523,13 @@ class ResourceManager:
         _cached(self._heightmaps, name, "heightmap")
         path = self.assets.find(name)
         heights = images.load_heightmap(path, self.limits)  # raises: the old one stays
+        built = [k for k in self._meshes if _heightmap_source(k) == name]
+        if built:  # its meshes are rebuilt from these heights: over budget, keep the old
+            self._heightmap_files[name] = path
+            self._check_heightmap_budget(name, heights.shape)
         self._heightmaps[name] = heights
         self._heightmap_files[name] = path
-        for key in [k for k in self._meshes if _heightmap_source(k) == name]:
+        for key in built:
             _release_mesh(self._meshes.pop(key))
             self._terrains.pop(key, None)
         return heights

@@ -666,6 +666,29 @@ def test_a_saved_heightmap_reshapes_the_terrain_and_a_broken_one_keeps_it(
         scene.close()
 
 
+def test_a_heightmap_saved_over_the_gpu_budget_keeps_the_terrain(
+    ctx, shader_copy: Path, asset_copy: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The budget is checked before the old terrain is let go: a 513 x 513 save under an
+    8 MiB budget (the 257 x 257 terrain needs 5.6 MiB) is one error naming the file and
+    the variable, and the last good terrain keeps drawing."""
+    monkeypatch.setenv("TARN_LIMIT_HEIGHTMAP_GPU_BYTES", str(8 * 1024 * 1024))
+    scene = Scene(ctx, shader_copy, asset_copy)
+    try:
+        good = scene.frame()
+        raw = asset_copy / "heightmaps" / "terrain.raw"
+        raw.write_bytes(bytes(513 * 513))
+        for pixels in scene.frames(6):
+            assert np.array_equal(pixels, good)
+        error = scene.reloader.errors["heightmap:heightmaps/terrain.raw"]
+        assert error.message.startswith(f"{raw}: a 513x513 heightmap makes 22 MiB of vertex")
+        assert "over the 8 MiB GPU budget" in error.message
+        assert "TARN_LIMIT_HEIGHTMAP_GPU_BYTES raises it" in error.message
+        assert scene.resources.heightmap("heightmaps/terrain.raw").shape == (257, 257)
+    finally:
+        scene.close()
+
+
 # ---- start-up ------------------------------------------------------------------------------
 
 
