@@ -16,7 +16,8 @@ from engine.gameplay.runner import fail_naming
 from engine.headless import create_headless_context
 from engine.plugins import Plugins, discover_plugins
 from engine.render.gl_calls import load_raw_gl
-from engine.render.pass_base import is_overlay
+from engine.render.pass_base import RenderPass, is_overlay
+from engine.render.passes.collider_wireframes import ColliderWireframesPass
 from engine.render.passes.light_radii import LightRadiiPass
 from engine.render.pipeline import Pipeline
 from engine.render.target import SceneTarget
@@ -31,6 +32,11 @@ from game import demo, paths
 log = logging.getLogger(__name__)
 
 DEFAULT_PASSES = ("sun_shadows", "planar_reflection", "skybox", "terrain", "scene_depth", "water")
+# Debug views drawn by an overlay pass of their own, which a still adds when asked for.
+VIEW_OVERLAYS: dict[str, type[RenderPass]] = {
+    "light_radii": LightRadiiPass,
+    "colliders": ColliderWireframesPass,
+}
 DEFAULT_SCENE = Path(__file__).resolve().parent / "levels" / "demo.toml"
 
 
@@ -126,13 +132,14 @@ def render_still(
 def _still_pipeline(
     pipeline: Pipeline, options: StillOptions, plugins: Plugins, world: World
 ) -> Pipeline:
-    """The passes a still draws: ``--passes`` only, the light radii's overlay for that
-    debug view, and the scene's HUD (part of its picture, as in the window)."""
+    """The passes a still draws: ``--passes`` only, the overlay a debug view draws with
+    (light radii, colliders), and the scene's HUD (part of its picture, as in the window)."""
     extra = []
-    if options.debug_view == "light_radii" and "light_radii" not in pipeline.names:
-        # its circles are an overlay pass's, there with the window's overlays
-        pipeline = Pipeline([*pipeline.passes, LightRadiiPass()])
-        extra = ["light_radii"]
+    view_pass = VIEW_OVERLAYS.get(options.debug_view)
+    if view_pass is not None and view_pass.name not in pipeline.names:
+        # its lines are an overlay pass's, there with the window's overlays
+        pipeline = Pipeline([*pipeline.passes, view_pass()])
+        extra = [view_pass.name]
     if options.passes is not None:
         overlays = [p.name for p in pipeline.passes if is_overlay(p)]
         pipeline.only([*options.passes, *extra, *(overlays if options.overlays else [])])

@@ -7,7 +7,8 @@ stage from ``shaders/debug/`` (the program ``lit@debug/normals``: ``lit.vert`` w
 ``debug/normals.frag``). Every surface vertex stage writes the same varyings
 (``include/surface_io.vert.glsl``), so one debug fragment serves them all, built-in or
 plugin. The wireframe view draws scene geometry as lines; the light-radii view draws
-each light's reach as circles over the lit picture (``LightRadiiPass``); the shadow-cascades
+each light's reach as circles over the lit picture (``LightRadiiPass``), the colliders
+view every collider's outline (``ColliderWireframesPass``); the shadow-cascades
 view tints each surface by the sun's cascade it falls in (red, green, blue, yellow, blended
 where two meet) and darkens what is in shadow.
 """
@@ -26,6 +27,7 @@ DEBUG_VIEWS: tuple[str, ...] = (
     "uv",
     "light_radii",
     "shadow_cascades",
+    "colliders",
 )
 
 # The fragment stage each view draws mesh passes with (views not listed keep the shading).
