@@ -261,6 +261,8 @@ def _mutate(document: dict[str, Any], data: st.DataObject) -> dict[str, Any]:
     doc = copy.deepcopy(document)
     for _ in range(data.draw(st.integers(1, 4))):
         paths = [p for p in _paths(doc) if p]
+        if not paths:  # every table deleted already: nothing left to mutate
+            break
         path = data.draw(st.sampled_from(paths))
         parent = doc
         for part in path[:-1]:
