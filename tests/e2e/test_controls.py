@@ -59,17 +59,17 @@ def test_number_keys_toggle_passes_and_f1_shows_help(launch):
     plain = game.grab()
     assert plain[:10].mean() > 60, "the sky fills the top of the default view"
 
-    # Keys follow the drawing order: 1 the lakes' mirrored view (drawn first), 2 the
-    # opaque terrain, 3 the sky behind it.
+    # Keys follow the drawing order: 1 the sun's shadow maps and 2 the lakes' mirrored
+    # view (offscreen, drawn first), 3 the opaque terrain, 4 the sky behind it.
     mark = len(game.lines)
-    game.key("3")
-    game.wait_for(r"pass 3 skybox off", after=mark)
+    game.key("4")
+    game.wait_for(r"pass 4 skybox off", after=mark)
     game.camera()
     no_sky = game.grab()
     assert no_sky[:10].mean() < 5, "with the sky pass off the background is black"
     mark = len(game.lines)
-    game.key("3")
-    game.wait_for(r"pass 3 skybox on", after=mark)
+    game.key("4")
+    game.wait_for(r"pass 4 skybox on", after=mark)
     game.camera()
     np.testing.assert_array_equal(game.grab(), plain)
 

@@ -71,13 +71,13 @@ def test_switching_the_planar_reflection_off_at_run_time(launch):
     game.camera()
     mirrored = game.grab()
     mark = len(game.lines)
-    game.key("1")
-    game.wait_for(r"pass 1 planar_reflection off", after=mark)
+    game.key("2")  # 1 is the sun's shadow maps, drawn before the reflections
+    game.wait_for(r"pass 2 planar_reflection off", after=mark)
     game.camera()
     cube_only = game.grab()
     assert mean_abs_diff(mirrored, cube_only) > 2.0
     mark = len(game.lines)
-    game.key("1")
-    game.wait_for(r"pass 1 planar_reflection on", after=mark)
+    game.key("2")
+    game.wait_for(r"pass 2 planar_reflection on", after=mark)
     game.camera()
     np.testing.assert_array_equal(game.grab(), mirrored)

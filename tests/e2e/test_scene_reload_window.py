@@ -85,11 +85,15 @@ def test_saving_the_scene_updates_the_window_and_a_broken_save_keeps_it(
         'material = { program = "reflective", cubemaps = { u_cube = "cubemaps/sunset" } }\n'
         "reflective = {}\n"
     )
-    passes = 'passes = ["planar_reflection", "skybox", "terrain", "scene_depth", "water"]'
+    passes = (
+        'passes = ["sun_shadows", "planar_reflection", "skybox", "terrain", "scene_depth", '
+        '"water"]'
+    )
     assert passes in text
     with_ball = text.replace(
         passes,
-        'passes = ["planar_reflection", "skybox", "terrain", "reflective", "scene_depth", "water"]',
+        'passes = ["sun_shadows", "planar_reflection", "skybox", "terrain", "reflective", '
+        '"scene_depth", "water"]',
     )
     mark = len(game.lines)
     level.write_text(with_ball + ball)

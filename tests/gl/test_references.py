@@ -47,6 +47,8 @@ def test_every_built_in_pass_has_a_reference_that_draws_it() -> None:
         drawn.update(case.passes if case.passes is not None else scene_passes(case.scene))
         if case.debug_view == "light_radii":
             drawn.add("light_radii")
+        if case.debug_view == "colliders":
+            drawn.add("collider_wireframes")
         if case.overlays is not None:
             drawn.add(name)  # an overlay's case is named after the pass that draws it
     overlays = {n for n in built_in if is_overlay(discover_passes()[n])}

@@ -85,6 +85,8 @@ class Case:
     no_sun: bool = False  # the scene's sun taken out: the picture from before there was one
 
 
+COLLIDERS = Path(__file__).resolve().parents[1] / "fixtures" / "scenes" / "colliders.toml"
+
 CASES: dict[str, Case] = {
     # the demo, pass by pass and whole
     "skybox": Case(("skybox",)),
@@ -112,6 +114,8 @@ CASES: dict[str, Case] = {
         scene=GALLERY, camera=None, time=3.0, features=True, debug_view="shadow_cascades"
     ),
     "full_no_sun": Case(no_sun=True),
+    # every collider's outline (F4), over a small scene of each shape
+    "collider_wireframes": Case(scene=COLLIDERS, camera=None, debug_view="colliders"),
     "gallery_no_sun": Case(scene=GALLERY, camera=None, time=3.0, features=True, no_sun=True),
     # the overlays, over the demo
     "help_overlay": Case(overlays=overlay_worlds.help_overlay, size=OVERLAY_SIZE),
