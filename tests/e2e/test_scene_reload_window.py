@@ -86,8 +86,7 @@ def test_saving_the_scene_updates_the_window_and_a_broken_save_keeps_it(
         "reflective = {}\n"
     )
     passes = (
-        'passes = ["sun_shadows", "planar_reflection", "skybox", "terrain", "scene_depth", '
-        '"water"]'
+        'passes = ["sun_shadows", "planar_reflection", "skybox", "terrain", "scene_depth", "water"]'
     )
     assert passes in text
     with_ball = text.replace(
