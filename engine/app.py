@@ -23,6 +23,7 @@ import moderngl
 
 from engine.atomic_write import save_image
 from engine.audio import open_audio
+from engine.clock import SceneClock
 from engine.components import (
     FrameStats,
     Name,
@@ -32,7 +33,12 @@ from engine.components import (
 from engine.controls import HELP_LINES, Controls
 from engine.errors import TarnError
 from engine.gamepads import open_gamepads
+from engine.gameplay.commands import Commands
+from engine.gameplay.context import FrameContext
+from engine.gameplay.events import Events
+from engine.gameplay.runner import SystemRunner
 from engine.headless_window import open_headless
+from engine.input import InputState
 from engine.loop_stats import LoopStats, PhaseTimes
 from engine.plugins import Plugins, discover_plugins
 from engine.render.gl_calls import load_raw_gl
@@ -92,18 +98,6 @@ class AppOptions:
 def build_app_pipeline(passes: Sequence[str] | None, plugins: Plugins | None = None) -> Pipeline:
     """The scene passes (None: every registered one), then every overlay pass."""
     return Pipeline.build(passes, None if plugins is None else plugins.passes, overlays=True)
-
-
-def _through(name: str) -> Any:
-    """An attribute of the app that is its session's (read and written through)."""
-
-    def get(app: App) -> Any:
-        return getattr(app.session, name)
-
-    def put(app: App, value: Any) -> None:
-        setattr(app.session, name, value)
-
-    return property(get, put)
 
 
 @dataclass
@@ -179,15 +173,42 @@ class App:
         return self._handles.ctx
 
     # The game side lives in the session; these read through to it.
-    plugins = _through("plugins")
-    scene = _through("scene")
-    loader = _through("loader")
-    input = _through("input")
-    clock = _through("clock")
-    events = _through("events")
-    commands = _through("commands")
-    context = _through("context")
-    runner = _through("runner")
+
+    @property
+    def plugins(self) -> Plugins | None:
+        return self.session.plugins
+
+    @property
+    def scene(self) -> Scene | None:
+        return self.session.scene
+
+    @property
+    def loader(self) -> SceneLoader | None:
+        return self.session.loader
+
+    @property
+    def input(self) -> InputState:
+        return self.session.input
+
+    @property
+    def clock(self) -> SceneClock:
+        return self.session.clock
+
+    @property
+    def events(self) -> Events:
+        return self.session.events
+
+    @property
+    def commands(self) -> Commands:
+        return self.session.commands
+
+    @property
+    def context(self) -> FrameContext:
+        return self.session.context
+
+    @property
+    def runner(self) -> SystemRunner:
+        return self.session.runner
 
     @property
     def resources(self) -> ResourceManager:

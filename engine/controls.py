@@ -37,10 +37,12 @@ class ControlledApp(Protocol):
     """
 
     world: World
-    input: InputState
-    clock: SceneClock
     debug_view: str
 
+    @property
+    def input(self) -> InputState: ...
+    @property
+    def clock(self) -> SceneClock: ...
     @property
     def window(self) -> Any: ...
     @property

@@ -43,7 +43,9 @@ class Host(Protocol):
     """What a between-frames step uses of the app (tests stand in for it)."""
 
     world: World
-    clock: SceneClock
+
+    @property
+    def clock(self) -> SceneClock: ...
 
     @property
     def ctx(self) -> moderngl.Context: ...
