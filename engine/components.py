@@ -460,6 +460,17 @@ class Water(PassMarker):
 
 
 @dataclass(eq=False)
+class PbrSurface(PassMarker):
+    """Marks a model part the pbr pass draws: glTF's metallic-roughness material, in linear
+    light, lit by the sky's (or ``environment``'s probe) image-based light.
+
+    The model system adds it to the parts of a model whose ``shading`` is ``"pbr"``.
+    """
+
+    environment: Annotated[str, Doc("a cube map (probe:<entity>) to light it; empty: the sky")] = ""
+
+
+@dataclass(eq=False)
 class Reflective(PassMarker):
     """Marks a mesh drawn as a pure cube-map mirror (or a portal) by the reflective pass.
 
@@ -547,6 +558,10 @@ class Model(Watched):
     )
     cast_shadows: Annotated[bool, Doc("false: its parts cast no sun shadow")] = True
     receive_shadows: Annotated[bool, Doc("false: no sun shadow falls on its parts")] = True
+    shading: Annotated[
+        Literal["lit", "pbr"],
+        Doc("lit: the tutorial's Blinn-Phong; pbr: glTF's metallic-roughness, lit by the sky"),
+    ] = "lit"
 
 
 @dataclass(eq=False)

@@ -36,6 +36,7 @@ from engine.components import (
     ModelPart,
     ModelRoot,
     MorphWeights,
+    PbrSurface,
     Sway,
     Transform,
 )
@@ -49,6 +50,7 @@ if TYPE_CHECKING:
     from engine.resources.manager import ResourceManager
 
 DEFAULT_PROGRAM = "lit"
+PBR_PROGRAM = "pbr"
 MORPH_PARTS = 1 << 20  # a part's own mesh key: owner * MORPH_PARTS + node
 RETRY_SECONDS = 1.0  # a model that failed to load is tried again at most this often
 
@@ -93,6 +95,27 @@ def lit_program(features: set[str] | frozenset[str], skinned: bool = False) -> s
     drawn with the skinned vertex stage (``skinned@lit...``) for a skinned part."""
     name = DEFAULT_PROGRAM + ("#" + ",".join(sorted(features)) if features else "")
     return SKIN_VERTEX + "@" + name if skinned else name
+
+
+def pbr_program(features: set[str] | frozenset[str], skinned: bool = False) -> str:
+    """The pbr variant for a metallic-roughness material (``pbr#A,B``, ``skinned@pbr...``)."""
+    name = PBR_PROGRAM + ("#" + ",".join(sorted(features)) if features else "")
+    return SKIN_VERTEX + "@" + name if skinned else name
+
+
+def draws_pbr(model: Model, material: ModelMaterial, unlit: bool) -> bool:
+    """Whether a part goes to the pbr pass: a pbr model's metallic-roughness material
+    (an unlit one, KHR_materials_unlit, has no light to shade and stays with lit)."""
+    return model.shading == "pbr" and not unlit and "MODEL_UNLIT" not in material.features
+
+
+def pbr_material(made: Material, source: ModelMaterial, model: Model, palette: str) -> None:
+    """Turn a part's lit material into the pbr pass's: its data maps, factors, variant."""
+    made.textures = {**made.textures, **source.pbr_textures, **model.textures}
+    made.uniforms = {**source.pbr_uniforms, **made.uniforms}
+    if not model.program:
+        features = (source.features | source.pbr_features) - {"MODEL_EMISSIVE"}
+        made.program = pbr_program(features, skinned=bool(palette))
 
 
 def model_mesh(source: str, primitive: int) -> Mesh:
@@ -200,7 +223,15 @@ class ModelSystem(esper.Processor):
                     made.textures["u_joints"] = palette
                 if not model.program:
                     made.program = lit_program(features, skinned=bool(palette))
+                if draws_pbr(model, source, part.unlit):
+                    pbr_material(made, source, model, palette)
             return made
+
+        def marker_for(primitive: int) -> list[Any]:
+            part = data.primitives[primitive]
+            index = part.material
+            source = data.materials[index] if index is not None else ModelMaterial()
+            return [PbrSurface()] if draws_pbr(model, source, part.unlit) else []
 
         nodes: dict[int, int] = {}
         morphs: dict[int, MorphWeights] = {}
@@ -231,6 +262,7 @@ class ModelSystem(esper.Processor):
                 components += [
                     mesh_for(index, primitives[0]),
                     material_for(primitives[0], mirrored, palette),
+                    *marker_for(primitives[0]),
                 ]
                 if index in morphs:
                     components.append(morphs[index])
@@ -247,6 +279,7 @@ class ModelSystem(esper.Processor):
                             ModelPart(owner, entity, index),
                             mesh_for(index, p),
                             material_for(p, flipped, palette),
+                            *marker_for(p),
                         ]
                         if index in morphs:
                             made.append(morphs[index])
@@ -304,7 +337,7 @@ def _signature(model: Model) -> tuple[Any, ...]:
     )
     textures = tuple(sorted(model.textures.items()))
     shadows = (model.cast_shadows, model.receive_shadows)
-    return (model.source, model.program, textures, uniforms, shadows)
+    return (model.source, model.program, textures, uniforms, shadows, model.shading)
 
 
 def _generation(resources: ResourceManager, source: str) -> int:

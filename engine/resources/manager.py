@@ -24,6 +24,7 @@ from engine.render.target import OffscreenTarget
 from engine.resources import glsl, images, meshes
 from engine.resources.cube_faces import CubeFaces, find_cube_faces
 from engine.resources.finder import AssetFinder, inside, relative_path
+from engine.resources.ibl import LUT_BYTES, EnvironmentMaps, IblBaker
 from engine.resources.input_policy import InputLimits
 from engine.resources.models import ModelData, load_model, split_embedded_key
 from engine.resources.models.files import decode_image
@@ -184,6 +185,12 @@ class ResourceManager:
         self._palettes: dict[str, moderngl.Texture] = {}  # skin:<key> -> joint matrices
         self._placeholder: moderngl.TextureCube | None = None
         self._undrawn_warned: set[str] = set()
+        # Image-based light by cube-map key (engine.resources.ibl), the BRDF table, the baker.
+        self._environments: dict[str, EnvironmentMaps] = {}
+        self._stale_environments: set[str] = set()
+        self._brdf_lut: moderngl.Texture | None = None
+        self._baker: IblBaker | None = None
+        self.ibl_bakes = 0  # environments baked so far (tests see a probe's rebake)
         # glMultiDrawElementsIndirect is core in OpenGL 4.3; older drivers rewrite indices.
         self.indirect_draws = ctx.version_code >= 430
         self._programs: dict[str, ProgramEntry] = {}
@@ -375,6 +382,7 @@ class ResourceManager:
         entry = self._dynamic.pop(key, None)
         if entry is not None:
             entry.value.release()
+        self.release_environment(key)
 
     def _dynamic_cube(self, name: str) -> moderngl.TextureCube:
         entry = self._dynamic.get(name)
@@ -492,7 +500,51 @@ class ResourceManager:
         nbytes = _texture_bytes(texture, mipmapped=True)
         self._cubemaps[name] = TextureEntry(texture, faces.files(), nbytes)
         old.texture.release()
+        self.release_environment(name)  # its light is baked again from the new faces
         return texture
+
+    # ---- image-based light -------------------------------------------------------------
+
+    def environment(self, name: str) -> EnvironmentMaps:
+        """The irradiance and prefiltered cubes of cube map ``name`` (a folder or a probe's
+        ``probe:<entity>``), baked on the GPU on first use and after it changed."""
+        maps = self._environments.get(name)
+        if maps is not None and name not in self._stale_environments:
+            return maps
+        self._check_open()
+        source = self.cubemap(name)
+        # 8-bit skies and probes hold sRGB values. A stale one is baked into its own cubes:
+        # draws prepared this frame may hold them.
+        maps = self._ibl_baker().bake(source, srgb=True, into=maps)
+        self._check_gl(f"baking the image-based light of cube map {name!r}")
+        self._environments[name] = maps
+        self._stale_environments.discard(name)
+        self.ibl_bakes += 1
+        return maps
+
+    def environment_changed(self, name: str) -> None:
+        """Say that cube map ``name`` was drawn again (a probe): its next use bakes it."""
+        if name in self._environments:
+            self._stale_environments.add(name)
+
+    def release_environment(self, name: str) -> None:
+        """Release ``name``'s baked light (its cube map was reloaded or went away)."""
+        maps = self._environments.pop(name, None)
+        self._stale_environments.discard(name)
+        if maps is not None:
+            maps.release()
+
+    def brdf_lut(self) -> moderngl.Texture:
+        """The split-sum BRDF table, made once on the GPU."""
+        if self._brdf_lut is None:
+            self._check_open()
+            self._brdf_lut = self._ibl_baker().brdf_lut()
+        return self._brdf_lut
+
+    def _ibl_baker(self) -> IblBaker:
+        if self._baker is None:
+            self._baker = IblBaker(self.ctx, self.program)
+        return self._baker
 
     # ---- heightmaps and meshes --------------------------------------------------------
 
@@ -1026,6 +1078,11 @@ class ResourceManager:
                 "count": len(self._dynamic) + (self._placeholder is not None),
                 "bytes": sum(e.nbytes for e in self._dynamic.values()),
             },
+            "environments": {
+                "count": len(self._environments) + (self._brdf_lut is not None),
+                "bytes": sum(m.nbytes for m in self._environments.values())
+                + (LUT_BYTES if self._brdf_lut is not None else 0),
+            },
             "heightmaps": {
                 "count": len(self._heightmaps),
                 "bytes": sum(h.nbytes for h in self._heightmaps.values()),
@@ -1065,6 +1122,7 @@ class ResourceManager:
         if self._placeholder is not None:
             self._placeholder.release()
             self._placeholder = None
+        self._release_ibl()
         self._meshes.clear()
         self._terrains.clear()
         self._samplers.clear()
@@ -1075,6 +1133,18 @@ class ResourceManager:
         self._heightmap_files.clear()
         self._models.clear()
         self._closed = True
+
+    def _release_ibl(self) -> None:
+        for maps in self._environments.values():
+            maps.release()
+        self._environments.clear()
+        self._stale_environments.clear()
+        if self._brdf_lut is not None:
+            self._brdf_lut.release()
+            self._brdf_lut = None
+        if self._baker is not None:
+            self._baker.release()
+            self._baker = None
 
     def __enter__(self) -> ResourceManager:
         return self

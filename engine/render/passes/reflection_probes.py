@@ -142,6 +142,7 @@ class ReflectionProbePass(RenderPass):
             self._copy_face(framebuffer, cube, face, size)
             self.faces_drawn += 1
         cube.build_mipmaps()  # the reflective surfaces minify it: trilinear, as loaded maps
+        resources.environment_changed(key)  # physically based surfaces bake its light again
 
     def _copy_face(
         self, source: moderngl.Framebuffer, cube: moderngl.TextureCube, face: int, size: int

@@ -54,6 +54,12 @@ class ModelMaterial:
     # The lit shader's optional code this material needs (MODEL_UV1, MODEL_EMISSIVE,
     # MODEL_EMISSIVE_MAP, MODEL_UNLIT): its program is the variant with just those.
     features: set[str] = field(default_factory=set)
+    # What only the pbr pass reads (shaders/pbr.frag): factors in linear light (u_metallic,
+    # u_roughness, u_normal_scale, u_occlusion_strength, u_emissive_linear), its data maps
+    # by sampler (u_metal_rough, u_occlusion, with samplers in ``samplers``) and defines.
+    pbr_uniforms: dict[str, Any] = field(default_factory=dict)
+    pbr_textures: dict[str, str] = field(default_factory=dict)
+    pbr_features: set[str] = field(default_factory=set)
 
 
 @dataclass

@@ -29,7 +29,11 @@ SLOTS = (
     ("baseColorTexture", "u_diffuse"),
     ("normalTexture", "u_bump"),
     ("emissiveTexture", "u_emissive_map"),
+    ("metallicRoughnessTexture", "u_metal_rough"),
+    ("occlusionTexture", "u_occlusion"),
 )
+# The pbr pass's data maps: kept apart so the lit pass neither loads nor batches by them.
+PBR_SLOTS = {"u_metal_rough": "PBR_METAL_ROUGH_MAP", "u_occlusion": "PBR_OCCLUSION_MAP"}
 
 
 class Reader(Protocol):
@@ -93,6 +97,7 @@ def read_material(reader: Reader, item: Any, index: int) -> ModelMaterial:
         raise reader.fail(f"{where}'s extensions is not an object")
     uses = _textures(reader, item, pbr, where)
     _apply_textures(reader, material, uses)
+    _pbr_maps(material, item)
     _emission(reader, material, item, extensions, where)
     unlit = "KHR_materials_unlit" in extensions
     if unlit:
@@ -104,6 +109,7 @@ def read_material(reader: Reader, item: Any, index: int) -> ModelMaterial:
         reader.note("metallicRoughnessTextures (the lit pass is Blinn-Phong)")
     metallic = _number(reader, pbr.get("metallicFactor", 1.0), where)
     rough = _number(reader, pbr.get("roughnessFactor", 1.0), where)
+    material.pbr_uniforms.update(u_metallic=metallic, u_roughness=rough)
     if not unlit:
         material.uniforms.update(blinn_phong(metallic, rough))
     _alpha(reader, material, item, where)
@@ -119,12 +125,27 @@ def _textures(
 ) -> dict[str, TextureUse]:
     uses: dict[str, TextureUse] = {}
     for slot, sampler in SLOTS:
-        holder = pbr if slot == "baseColorTexture" else item
+        holder = pbr if slot in ("baseColorTexture", "metallicRoughnessTexture") else item
         if slot in holder:
             use = read_texture(reader, holder[slot], f"{where}'s {slot}")
             if use is not None:
                 uses[sampler] = use
     return uses
+
+
+def _pbr_maps(material: ModelMaterial, item: dict[str, Any]) -> None:
+    """Move the data maps to the pbr side, with the normal and occlusion scales."""
+    for sampler, define in PBR_SLOTS.items():
+        key = material.textures.pop(sampler, None)
+        if key is not None:
+            material.pbr_textures[sampler] = key
+            material.pbr_features.add(define)
+    normal = item.get("normalTexture")
+    scale = normal.get("scale", 1.0) if isinstance(normal, dict) else 1.0
+    occlusion = item.get("occlusionTexture")
+    strength = occlusion.get("strength", 1.0) if isinstance(occlusion, dict) else 1.0
+    material.pbr_uniforms["u_normal_scale"] = float(scale)
+    material.pbr_uniforms["u_occlusion_strength"] = float(strength)
 
 
 def _apply_textures(reader: Reader, material: ModelMaterial, uses: dict[str, TextureUse]) -> None:
@@ -165,6 +186,7 @@ def _emission(
     strength = extensions.get("KHR_materials_emissive_strength")
     if isinstance(strength, dict):
         factor = factor * _number(reader, strength.get("emissiveStrength", 1.0), where)
+    material.pbr_uniforms["u_emissive_linear"] = tuple(float(c) for c in factor)
     if not factor.any():
         material.textures.pop("u_emissive_map", None)  # black times anything is black
         material.samplers.pop("u_emissive_map", None)
