@@ -1,7 +1,9 @@
 #version 330 core
 // Diffuse irradiance of the environment: the cosine-weighted mean over the hemisphere
 // about each direction (divided by pi already: the shader multiplies by albedo alone).
-// Reads a small mip of the source: the integral is smooth, so 64 x 32 samples suffice.
+// Reads a small mip of the source (16 texels a side): the integral is smooth, so a
+// 16 x 8 grid of directions suffices (tools/bench_models.py: 64 x 32 cost 4x for no change
+// a furnace or the spheres' picture shows).
 #include "include/pbr_brdf.glsl"
 #include "include/cube_face.glsl"
 
@@ -18,8 +20,8 @@ void main() {
     vec3 ty = cross(n, tx);
     vec3 total = vec3(0.0);
     float weight = 0.0;
-    const int PHI = 32;
-    const int THETA = 16;
+    const int PHI = 16;
+    const int THETA = 8;
     for (int i = 0; i < PHI; ++i) {
         float phi = 2.0 * PI * (float(i) + 0.5) / float(PHI);
         for (int j = 0; j < THETA; ++j) {

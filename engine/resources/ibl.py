@@ -28,6 +28,7 @@ from engine.resources.gl_functions import gl_functions
 log = logging.getLogger(__name__)
 
 IRRADIANCE_SIZE = 32
+IRRADIANCE_SOURCE = 16  # texels a side of the source level the irradiance integral reads
 PREFILTER_SIZE = 128
 ROUGHNESS_LEVELS = 6  # levels 0..5 hold roughness 0, 0.2, ..., 1 (smaller ones roughness 1)
 SAMPLES = 64
@@ -89,7 +90,7 @@ class IblBaker:
         maps = into if into is not None else self.new_maps()
         irradiance, prefiltered = maps.irradiance, maps.prefiltered
         source.use(BAKE_UNIT)
-        lod = max(math.log2(max(size, 1) / IRRADIANCE_SIZE), 0.0)
+        lod = max(math.log2(max(size, 1) / IRRADIANCE_SOURCE), 0.0)
         self._faces(
             irradiance, 0, IRRADIANCE_SIZE, "ibl_irradiance",
             {"u_source": BAKE_UNIT, "u_source_lod": lod, "u_source_srgb": srgb},

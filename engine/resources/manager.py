@@ -187,7 +187,6 @@ class ResourceManager:
         self._undrawn_warned: set[str] = set()
         # Image-based light by cube-map key (engine.resources.ibl), the BRDF table, the baker.
         self._environments: dict[str, EnvironmentMaps] = {}
-        self._stale_environments: set[str] = set()
         self._brdf_lut: moderngl.Texture | None = None
         self._baker: IblBaker | None = None
         self.ibl_bakes = 0  # environments baked so far (tests see a probe's rebake)
@@ -507,30 +506,31 @@ class ResourceManager:
 
     def environment(self, name: str) -> EnvironmentMaps:
         """The irradiance and prefiltered cubes of cube map ``name`` (a folder or a probe's
-        ``probe:<entity>``), baked on the GPU on first use and after it changed."""
+        ``probe:<entity>``), baked on the GPU on first use."""
         maps = self._environments.get(name)
-        if maps is not None and name not in self._stale_environments:
-            return maps
-        self._check_open()
-        source = self.cubemap(name)
-        # 8-bit skies and probes hold sRGB values. A stale one is baked into its own cubes:
-        # draws prepared this frame may hold them.
-        maps = self._ibl_baker().bake(source, srgb=True, into=maps)
-        self._check_gl(f"baking the image-based light of cube map {name!r}")
-        self._environments[name] = maps
-        self._stale_environments.discard(name)
-        self.ibl_bakes += 1
+        if maps is None:
+            maps = self._environments[name] = self._bake(name, None)
         return maps
 
     def environment_changed(self, name: str) -> None:
-        """Say that cube map ``name`` was drawn again (a probe): its next use bakes it."""
-        if name in self._environments:
-            self._stale_environments.add(name)
+        """Cube map ``name`` was drawn again (a probe): bake its light again now, into the
+        same cubes (draws already prepared this frame hold them), if anything uses it."""
+        maps = self._environments.get(name)
+        if maps is not None:
+            self._bake(name, maps)
+
+    def _bake(self, name: str, into: EnvironmentMaps | None) -> EnvironmentMaps:
+        self._check_open()
+        source = self.cubemap(name)
+        self._clear_gl_errors()
+        maps = self._ibl_baker().bake(source, srgb=True, into=into)  # 8-bit skies hold sRGB
+        self._check_gl(f"baking the image-based light of cube map {name!r}")
+        self.ibl_bakes += 1
+        return maps
 
     def release_environment(self, name: str) -> None:
         """Release ``name``'s baked light (its cube map was reloaded or went away)."""
         maps = self._environments.pop(name, None)
-        self._stale_environments.discard(name)
         if maps is not None:
             maps.release()
 
@@ -1138,7 +1138,6 @@ class ResourceManager:
         for maps in self._environments.values():
             maps.release()
         self._environments.clear()
-        self._stale_environments.clear()
         if self._brdf_lut is not None:
             self._brdf_lut.release()
             self._brdf_lut = None

@@ -68,12 +68,13 @@ class CorpusStage:
         yaw: float = 0.0,
         pitch: float = 0.0,
         light: bool = True,
+        passes: tuple[str, ...] = ("lit",),
         **overrides: object,
     ) -> None:
         self.size = size
         self.world = World()
-        self.resources = ResourceManager(ctx, AssetFinder([CORPUS]), [SHADERS])
-        self.renderer = Renderer(ctx, self.resources, Pipeline.build(["lit"]))
+        self.resources = ResourceManager(ctx, AssetFinder([CORPUS, REPO / "assets"]), [SHADERS])
+        self.renderer = Renderer(ctx, self.resources, Pipeline.build(list(passes)))
         self.target = OffscreenTarget(ctx, size)
         for processor, priority in scene_systems(self.world, lambda: self.resources):
             self.world.add_processor(processor, priority)

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from engine.components import Material, Mesh, PbrSurface, Skybox, Transform
 from engine.render.binding import DrawCall, set_uniform
 from engine.render.frame import Frame
@@ -31,6 +33,8 @@ DEFAULTS: dict[str, Any] = {
     "u_emissive_linear": (0.0, 0.0, 0.0),
     "u_exposure": 1.0,
     "u_env_intensity": 1.0,
+    # Model materials' variants (shaders/include/model_material*.glsl): UV set 1 as is.
+    "u_texture_matrix1": tuple(np.eye(4, dtype=np.float32).ravel().tolist()),
 }
 
 
@@ -71,11 +75,12 @@ class PbrPass(InstancedMeshPass):
         name, rotation = environment_of(frame, str(batch.uniforms.get("_environment", "")))
         resources = frame.resources
         maps = resources.environment(name)
+        lut = resources.brdf_lut()
         restore_frame(frame)  # a bake drew into its own targets with its own state
         call.textures += [
             (maps.irradiance, IRRADIANCE_UNIT),
             (maps.prefiltered, PREFILTERED_UNIT),
-            (resources.brdf_lut(), BRDF_UNIT),
+            (lut, BRDF_UNIT),
         ]
         set_uniform(program, "u_irradiance", IRRADIANCE_UNIT, call)
         set_uniform(program, "u_prefiltered", PREFILTERED_UNIT, call)
