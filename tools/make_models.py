@@ -7,6 +7,8 @@
 - ``rock.obj`` + ``rock material.mtl``: a lumpy boulder (no normals in the file: a
   smoothing group asks for computed ones) textured with the demo's rock maps.
 - ``lantern.gltf``: a lantern of three nodes coloured by vertex colours only.
+- ``spheres.glb``: gold metal (top row) and white plastic spheres, roughness 0 to 1 left
+  to right (tools/pbr_spheres.py), for the pbr pass's level and its reference still.
 
 Every shape is computed from fixed numbers and one seeded generator, so the committed
 files are reproducible byte for byte (a test checks it). Run
@@ -287,7 +289,16 @@ def make_lantern(out: Path) -> Path:
 def make_all(out: Path, textures: Path | None = None) -> list[Path]:
     (out / "models").mkdir(parents=True, exist_ok=True)
     textures = textures or (DEFAULT_OUT / "textures")
-    return [make_boat(out), make_crate(out, textures), make_rock(out), make_lantern(out)]
+    return [
+        make_boat(out), make_crate(out, textures), make_rock(out), make_lantern(out),
+        make_spheres(out),
+    ]  # fmt: skip
+
+
+def make_spheres(out: Path) -> Path:
+    from tools.pbr_spheres import GOLD, write_spheres
+
+    return write_spheres(out / "models" / "spheres.glb", colour=GOLD)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -34,6 +34,7 @@ OUT = paths.ROOT / "docs" / "images"
 SIZE = (800, 450)
 DEMO = paths.ROOT / "game" / "levels" / "demo.toml"
 GALLERY = paths.ROOT / "game" / "levels" / "gallery.toml"
+SPHERES = paths.ROOT / "game" / "levels" / "spheres.toml"
 START = CameraStart()  # the tutorial's start: the far edge, looking across
 
 
@@ -75,6 +76,7 @@ STILLS: dict[str, StillOptions] = {
     ),
     "reflections_lake": still(DEMO, time=30.0, msaa=4, **camera("3600,140,2300", 60.0, -4.0)),
     "reflections_probe": still(GALLERY, time=2.0, msaa=4, **camera("1820,330,3700", 10.0, -8.0)),
+    "pbr_spheres": still(SPHERES, size=(800, 400), time=0.0),  # metal and roughness, pbr
 }
 STILLS.update(
     {

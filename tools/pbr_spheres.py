@@ -24,6 +24,7 @@ from game import paths
 from tools.model_files import GltfBuilder, Primitive
 
 ROUGHNESS = (0.0, 0.25, 0.5, 0.75, 1.0)
+GOLD = (1.0, 0.78, 0.45, 1.0)  # linear base colour of the docs' spheres
 
 
 def sphere(radius: float = 1.0, rings: int = 24, segments: int = 48) -> Primitive:
@@ -60,16 +61,21 @@ def write_spheres(
     g = GltfBuilder()
     shape = sphere()
     nodes = []
+    mesh: int | None = None
     for row, metal in enumerate(metals):
         for col, rough in enumerate(roughness):
             material = g.material(f"m{metal}r{rough}", colour, metallic=metal, roughness=rough)
-            primitive = Primitive(
-                shape.positions, shape.indices, shape.normals, shape.texcoords,
-                tangents=shape.tangents, material=material,
-            )  # fmt: skip
+            if mesh is None:
+                shape.material = material
+                mesh = g.mesh([shape])
+                this = mesh
+            else:  # the same accessors with another material: one copy of the vertices
+                primitive = {**g.doc["meshes"][mesh]["primitives"][0], "material": material}
+                g.doc["meshes"].append({"primitives": [primitive]})
+                this = len(g.doc["meshes"]) - 1
             x = (col - (len(roughness) - 1) / 2) * spacing
             y = ((len(metals) - 1) / 2 - row) * spacing
-            nodes.append(g.node(f"s{row}{col}", g.mesh([primitive]), translation=(x, y, 0.0)))
+            nodes.append(g.node(f"s{row}{col}", this, translation=(x, y, 0.0)))
     g.scene(nodes)
     path.parent.mkdir(parents=True, exist_ok=True)
     return g.write_glb(path)
@@ -122,7 +128,7 @@ class SphereStage:
 
 def render_spheres(ctx: moderngl.Context, folder: Path, size: tuple[int, int]) -> Image.Image:
     """The docs' picture: gold-white metal (top) and white plastic (bottom) by roughness."""
-    model = write_spheres(folder / "spheres.glb", colour=(1.0, 0.78, 0.45, 1.0))
+    model = write_spheres(folder / "spheres.glb", colour=GOLD)
     stage = SphereStage(ctx, model, size=size)
     try:
         return Image.fromarray(stage.draw())

@@ -50,6 +50,7 @@ OVERLAY_SIZE = (480, 270)  # the smallest window the overlays' text is laid out 
 TIME = 30.0
 CAMERA = CameraStart((2056.0, 420.0, 3900.0), yaw=10.0, pitch=-14.0, fov=45.0)
 GALLERY = paths.ROOT / "game" / "levels" / "gallery.toml"
+SPHERES = paths.ROOT / "game" / "levels" / "spheres.toml"  # the pbr pass's level
 
 MEAN_TOLERANCE = 2.0
 OUTLIER_LEVEL = 48
@@ -112,6 +113,7 @@ CASES: dict[str, Case] = {
         scene=GALLERY, camera=None, time=3.0, features=True, debug_view="shadow_cascades"
     ),
     "full_no_sun": Case(no_sun=True),
+    "pbr": Case(scene=SPHERES, camera=None, time=0.0),
     "gallery_no_sun": Case(scene=GALLERY, camera=None, time=3.0, features=True, no_sun=True),
     # the overlays, over the demo
     "help_overlay": Case(overlays=overlay_worlds.help_overlay, size=OVERLAY_SIZE),

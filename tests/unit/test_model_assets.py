@@ -9,7 +9,7 @@ from engine.resources.models import load_model
 from tests.conftest import ASSETS
 from tools.make_models import make_all
 
-NAMES = ["boat.gltf", "crate.glb", "rock.obj", "rock material.mtl", "lantern.gltf"]
+NAMES = ["boat.gltf", "crate.glb", "rock.obj", "rock material.mtl", "lantern.gltf", "spheres.glb"]
 
 
 def test_committed_models_match_regenerated(tmp_path: Path) -> None:
