@@ -14,6 +14,12 @@ gallery models, generated OBJ grids at 1x, 10x and 100x (to see how cost grows),
 Then, if the shared corpus is there, the engine's CPU cost a frame of animating and
 skinning that many CesiumMan (the animation and skin systems; the skinning itself runs
 on the GPU).
+
+``--shading`` (headless GL) adds the gallery scene's frame with its models drawn by ``lit``
+against the same scene with every model ``shading = "pbr"`` (the pbr pass, lit by the
+sky's baked light), alternating frame by frame, timed to ``ctx.finish()``; and the
+image-based light's bake of a 512² cube map (irradiance, prefiltered chain) against the
+BRDF table's, medians of ``--runs``.
 """
 
 from __future__ import annotations
@@ -150,6 +156,121 @@ def character_rows(corpus: Path, counts: list[int], frames: int) -> list[dict[st
     return rows
 
 
+def pbr_gallery(folder: Path) -> Path:
+    """The gallery scene with every model drawn by the pbr pass (a copy beside it)."""
+    source = REPO_ROOT / "game" / "levels" / "gallery.toml"
+    text = source.read_text()
+    text = text.replace('"terrain", "lit",', '"terrain", "lit", "pbr",', 1)
+    text = text.replace("model = { source = ", 'model = { shading = "pbr", source = ')
+    copy = folder / "gallery_pbr.toml"
+    copy.write_text(text)
+    return copy
+
+
+class _SceneFrames:
+    """One scene open headless, drawn a frame at a time (what render_still does, looped)."""
+
+    def __init__(self, ctx: Any, scene_path: Path, size: tuple[int, int]) -> None:
+        from engine.plugins import discover_plugins
+        from engine.render.target import OffscreenTarget
+        from engine.scene.runtime import build_pipeline, preload
+        from engine.session import Session
+        from engine.world import World
+        from game.still import StillOptions, setup_scene
+
+        options = StillOptions(scene=scene_path, size=size, time=3.0, msaa=1)
+        plugins = discover_plugins()
+        self.world = World()
+        self.session = Session(self.world, plugins)
+        scene = plugins.loader(options.asset_roots, options.shader_roots).load(scene_path)
+        finder = scene.finder()
+        pipeline = build_pipeline(scene, plugins.passes, overlays=False)
+        setup_scene(self.world, scene, finder, options)
+        self.session.set_scene(scene)
+        self.session.open(
+            ctx, finder, options.shader_roots, pipeline, fly_camera=False,
+            prepare=lambda resources: preload(scene, resources),
+        )  # fmt: skip
+        self.session.clock.time = options.time
+        self.session.update(0.0)
+        self.ctx, self.size = ctx, size
+        self.target = OffscreenTarget(ctx, size)
+
+    def frame_ms(self) -> float:
+        start = time.perf_counter()
+        self.session.draw(self.target.framebuffer, self.size)
+        self.ctx.finish()
+        return (time.perf_counter() - start) * 1e3
+
+    def close(self) -> None:
+        self.target.release()
+        self.session.close()
+        self.world.delete()
+
+
+def shading_rows(runs: int, size: tuple[int, int] = (640, 360)) -> dict[str, float]:
+    """Median frame ms of the gallery drawn by lit and by pbr, and the IBL bakes' ms."""
+    from engine.headless import create_headless_context
+
+    ctx = create_headless_context()
+    with tempfile.TemporaryDirectory() as folder:
+        gallery = REPO_ROOT / "game" / "levels" / "gallery.toml"
+        stages = {"lit": _SceneFrames(ctx, gallery, size)}
+        stages["pbr"] = _SceneFrames(ctx, pbr_gallery(Path(folder)), size)
+        try:
+            for stage in stages.values():
+                stage.frame_ms()  # compiles, bakes the sky's light, draws the shadow maps
+                stage.frame_ms()
+            times: dict[str, list[float]] = {name: [] for name in stages}
+            for _ in range(max(runs, 3) * 4):  # alternate: the machine's load hits both
+                for name, stage in stages.items():
+                    times[name].append(stage.frame_ms())
+            out = {f"gallery frame, {n} ms": statistics.median(t) for n, t in times.items()}
+            out.update(ibl_bake_ms(ctx, stages["pbr"].session, Path(folder), runs))
+        finally:
+            for stage in stages.values():
+                stage.close()
+    ctx.release()
+    return out
+
+
+def ibl_bake_ms(ctx: Any, session: Any, folder: Path, runs: int) -> dict[str, float]:
+    """Median ms to bake a 512² cube map's light, and to make the BRDF table, on the GPU."""
+    from PIL import Image
+
+    faces = folder / "cubemaps" / "big"
+    faces.mkdir(parents=True)
+    rng = np.random.default_rng(7)
+    for face in ("px", "nx", "py", "ny", "pz", "nz"):
+        pixels = rng.integers(0, 256, (512, 512, 3), dtype=np.uint8)
+        Image.fromarray(pixels).save(faces / f"{face}.png")
+    from engine.resources.finder import AssetFinder as Finder
+    from engine.resources.manager import ResourceManager
+
+    resources = ResourceManager(ctx, Finder([folder]), [REPO_ROOT / "shaders"])
+    try:
+        source = resources.cubemap("cubemaps/big")
+        baker = resources._ibl_baker()  # the manager's own baker, timed bake by bake
+        maps = baker.new_maps()
+        for name in ("ibl_irradiance", "ibl_prefilter", "ibl_brdf"):
+            resources.program(name)  # compiled once at start-up, not part of a bake
+
+        def bake() -> None:
+            baker.bake(source, srgb=True, into=maps)
+            ctx.finish()
+
+        def table() -> None:
+            baker.brdf_lut().release()
+            ctx.finish()
+
+        bake_ms = median_ms(bake, max(runs, 3))
+        table_ms = median_ms(table, max(runs, 3))
+        maps.release()
+    finally:
+        resources.close()
+    return {"IBL bake of a 512² cube, ms": bake_ms, "BRDF table (once), ms": table_ms}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5)
@@ -162,6 +283,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         "--corpus", type=Path, default=REPO_ROOT.parent.parent / "shared" / "corpus"
+    )
+    parser.add_argument(
+        "--shading", action="store_true", help="also time pbr against lit and the IBL bake (GL)"
     )
     args = parser.parse_args(argv)
     rows = []
@@ -198,8 +322,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"\n{'animated skinned CesiumMan':28} {'engine CPU ms a frame':>22}")
         for c in characters:
             print(f"{c['characters']:28} {c['ms a frame']:22.2f}")
+    shading: dict[str, float] = {}
+    if args.shading:
+        shading = shading_rows(args.runs)
+        print()
+        for label, ms in shading.items():
+            print(f"{label:36} {ms:10.1f}")
     if args.json:
-        args.json.write_text(json.dumps({"loads": rows, "characters": characters}, indent=2))
+        report = {"loads": rows, "characters": characters, "shading": shading}
+        args.json.write_text(json.dumps(report, indent=2))
     return 0
 
 

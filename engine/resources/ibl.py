@@ -66,6 +66,7 @@ class IblBaker:
         self._program = program
         self._copy = (gl_functions(ctx, _SIGNATURES) or {}).get("glCopyTexSubImage2D")
         self._targets: dict[int, tuple[moderngl.Texture, moderngl.Framebuffer]] = {}
+        self._kept: list[moderngl.Framebuffer] = []
         self.prefilter_size = PREFILTER_SIZE
         self.samples = SAMPLES
 
@@ -73,11 +74,11 @@ class IblBaker:
         """The split-sum table: n.v across, roughness up; red the scale, green the bias."""
         lut = self.ctx.texture((LUT_SIZE, LUT_SIZE), 2, dtype="f2")
         lut.repeat_x = lut.repeat_y = False  # an edge texel, not the opposite one
+        # Kept until the baker goes: moderngl binds the framebuffer it last bound again
+        # after making a new one, and a deleted one is GL_INVALID_OPERATION there.
         framebuffer = self.ctx.framebuffer(color_attachments=[lut])
-        try:
-            self._draw(framebuffer, LUT_SIZE, self._program("ibl_brdf"), {})
-        finally:
-            framebuffer.release()
+        self._kept.append(framebuffer)
+        self._draw(framebuffer, LUT_SIZE, self._program("ibl_brdf"), {})
         return lut
 
     def bake(
@@ -89,10 +90,9 @@ class IblBaker:
         size = source.size[0]
         maps = into if into is not None else self.new_maps()
         irradiance, prefiltered = maps.irradiance, maps.prefiltered
-        source.use(BAKE_UNIT)
         lod = max(math.log2(max(size, 1) / IRRADIANCE_SOURCE), 0.0)
         self._faces(
-            irradiance, 0, IRRADIANCE_SIZE, "ibl_irradiance",
+            source, irradiance, 0, IRRADIANCE_SIZE, "ibl_irradiance",
             {"u_source": BAKE_UNIT, "u_source_lod": lod, "u_source_srgb": srgb},
         )  # fmt: skip
         levels = int(math.log2(self.prefilter_size)) + 1
@@ -105,8 +105,7 @@ class IblBaker:
                 "u_samples": self.samples,
                 "u_source_srgb": srgb,
             }
-            source.use(BAKE_UNIT)
-            self._faces(prefiltered, level, self.prefilter_size >> level, "ibl_prefilter", uniforms)
+            self._faces(source, prefiltered, level, self.prefilter_size >> level, "ibl_prefilter", uniforms)
         return maps
 
     def new_maps(self) -> EnvironmentMaps:
@@ -119,6 +118,7 @@ class IblBaker:
 
     def _faces(
         self,
+        source: moderngl.TextureCube,
         cube: moderngl.TextureCube,
         level: int,
         size: int,
@@ -128,6 +128,7 @@ class IblBaker:
         program = self._program(program_name)
         texture, framebuffer = self._target(size)
         for face in range(6):
+            source.use(BAKE_UNIT)  # after the target is made: making a texture binds it
             self._draw(framebuffer, size, program, {**uniforms, "u_face": face})
             self._store(framebuffer, texture, cube, face, level, size)
 
@@ -184,3 +185,6 @@ class IblBaker:
             framebuffer.release()
             texture.release()
         self._targets.clear()
+        for framebuffer in self._kept:
+            framebuffer.release()
+        self._kept.clear()
