@@ -104,9 +104,11 @@ def pbr_program(features: set[str] | frozenset[str], skinned: bool = False) -> s
 
 
 def draws_pbr(model: Model, material: ModelMaterial, unlit: bool) -> bool:
-    """Whether a part goes to the pbr pass: a pbr model's metallic-roughness material
-    (an unlit one, KHR_materials_unlit, has no light to shade and stays with lit)."""
-    return model.shading == "pbr" and not unlit and "MODEL_UNLIT" not in material.features
+    """Whether a part goes to the pbr pass: a pbr model's glTF metallic-roughness material
+    (an OBJ's, or an unlit one, KHR_materials_unlit, stays with lit)."""
+    if model.shading != "pbr" or unlit or "MODEL_UNLIT" in material.features:
+        return False
+    return material.metallic_roughness
 
 
 def pbr_material(made: Material, source: ModelMaterial, model: Model, palette: str) -> None:

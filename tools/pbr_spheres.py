@@ -107,7 +107,9 @@ class SphereStage:
             self.world.add_processor(processor, priority)
         self.world.create_entity(Skybox(cubemap=sky))
         aspect = size[0] / size[1]
-        self.world.create_entity(Camera(position=(0.0, 0.0, distance), fov=40.0 if aspect > 1.5 else 55.0))
+        self.world.create_entity(
+            Camera(position=(0.0, 0.0, distance), fov=40.0 if aspect > 1.5 else 55.0)
+        )
         if lights:
             self.world.create_entity(Sun(direction=(-0.4, -0.6, -0.7), intensity=1.0))
             self.world.create_entity(Light(position=(4.0, 4.0, 6.0), radius=30.0))

@@ -98,14 +98,16 @@ class IblBaker:
         levels = int(math.log2(self.prefilter_size)) + 1
         for level in range(levels):
             roughness = min(level / (ROUGHNESS_LEVELS - 1), 1.0)
-            uniforms = {
+            uniforms: dict[str, object] = {
                 "u_source": BAKE_UNIT,
                 "u_roughness": roughness,
                 "u_source_size": float(size),
                 "u_samples": self.samples,
                 "u_source_srgb": srgb,
             }
-            self._faces(source, prefiltered, level, self.prefilter_size >> level, "ibl_prefilter", uniforms)
+            self._faces(
+                source, prefiltered, level, self.prefilter_size >> level, "ibl_prefilter", uniforms
+            )
         return maps
 
     def new_maps(self) -> EnvironmentMaps:
@@ -156,7 +158,10 @@ class IblBaker:
         made = self._targets.get(size)
         if made is None:
             texture = self.ctx.texture((size, size), 4, dtype="f2")
-            made = self._targets[size] = (texture, self.ctx.framebuffer(color_attachments=[texture]))
+            made = self._targets[size] = (
+                texture,
+                self.ctx.framebuffer(color_attachments=[texture]),
+            )
         return made
 
     def _draw(

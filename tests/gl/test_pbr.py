@@ -78,7 +78,10 @@ def test_metal_mirrors_the_sky_and_roughness_blurs_it(ctx, tmp_path, stages):
     h, w = luminance.shape
     smooth, rough = luminance[:, : w // 2], luminance[:, w // 2 :]
     # The upper half of the smooth ball mirrors the bright sky, the lower the dark ground.
-    upper, lower = smooth[h // 2 - 40 : h // 2 - 10, 50:110], smooth[h // 2 + 10 : h // 2 + 40, 50:110]
+    upper, lower = (
+        smooth[h // 2 - 40 : h // 2 - 10, 50:110],
+        smooth[h // 2 + 10 : h // 2 + 40, 50:110],
+    )
     assert upper.mean() > lower.mean() + 40, (upper.mean(), lower.mean())
 
     def detail(image: np.ndarray) -> float:
@@ -111,7 +114,8 @@ def test_a_probe_that_redraws_is_baked_again(ctx, tmp_path, stages):
     )
     stages.append(stage)
     probe = stage.world.create_entity(
-        Transform(position=(0.0, 0.0, 3.0)), ReflectionProbe(resolution=16, update="every", interval=1)
+        Transform(position=(0.0, 0.0, 3.0)),
+        ReflectionProbe(resolution=16, update="every", interval=1),
     )
     stage.draw()
     key = f"probe:#{probe}"

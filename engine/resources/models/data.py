@@ -60,6 +60,7 @@ class ModelMaterial:
     pbr_uniforms: dict[str, Any] = field(default_factory=dict)
     pbr_textures: dict[str, str] = field(default_factory=dict)
     pbr_features: set[str] = field(default_factory=set)
+    metallic_roughness: bool = False  # a glTF material: the pbr pass can draw it as made
 
 
 @dataclass

@@ -84,7 +84,7 @@ def read_material(reader: Reader, item: Any, index: int) -> ModelMaterial:
     where = f"material {index}"
     if not isinstance(item, dict):
         raise reader.fail(f"{where} is not an object")
-    material = ModelMaterial(name=str(item.get("name", "")))
+    material = ModelMaterial(name=str(item.get("name", "")), metallic_roughness=True)
     pbr = item.get("pbrMetallicRoughness", {})
     if not isinstance(pbr, dict):
         raise reader.fail(f"{where}'s pbrMetallicRoughness is not an object")
