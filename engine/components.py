@@ -562,6 +562,9 @@ class Model(Watched):
         Literal["lit", "pbr"],
         Doc("lit: the tutorial's Blinn-Phong; pbr: glTF's metallic-roughness, lit by the sky"),
     ] = "lit"
+    environment: Annotated[
+        str, Doc("pbr: the cube map that lights it (probe:<name>); empty: the sky")
+    ] = ""
 
 
 @dataclass(eq=False)

@@ -233,7 +233,9 @@ class ModelSystem(esper.Processor):
             part = data.primitives[primitive]
             index = part.material
             source = data.materials[index] if index is not None else ModelMaterial()
-            return [PbrSurface()] if draws_pbr(model, source, part.unlit) else []
+            if not draws_pbr(model, source, part.unlit):
+                return []
+            return [PbrSurface(environment=model.environment)]
 
         nodes: dict[int, int] = {}
         morphs: dict[int, MorphWeights] = {}
@@ -339,7 +341,8 @@ def _signature(model: Model) -> tuple[Any, ...]:
     )
     textures = tuple(sorted(model.textures.items()))
     shadows = (model.cast_shadows, model.receive_shadows)
-    return (model.source, model.program, textures, uniforms, shadows, model.shading)
+    shading = (model.shading, model.environment)
+    return (model.source, model.program, textures, uniforms, shadows, shading)
 
 
 def _generation(resources: ResourceManager, source: str) -> int:

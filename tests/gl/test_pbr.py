@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from engine.components import PbrSurface, Skybox
+from engine.components import Model, PbrSurface, Skybox
 from tests.gl.corpus import CorpusStage
 from tools.pbr_spheres import SphereStage, write_spheres
 
@@ -118,10 +118,12 @@ def test_a_probe_that_redraws_is_baked_again(ctx, tmp_path, stages):
         ReflectionProbe(resolution=16, update="every", interval=1),
     )
     stage.draw()
-    key = f"probe:#{probe}"
-    for _, surface in stage.world.query_component(PbrSurface):
-        surface.environment = key
+    for _, model in stage.world.query_component(Model):
+        model.environment = f"probe:#{probe}"  # the parts are made again, lit by the probe
     stage.draw(0.1)
+    assert {s.environment for _, s in stage.world.query_component(PbrSurface)} == {
+        f"probe:#{probe}"
+    }
     first = stage.resources.ibl_bakes
     stage.draw(0.2)
     assert stage.resources.ibl_bakes == first + 1, "the probe redrew: its light is baked again"
