@@ -36,6 +36,7 @@ LUT_SIZE = 64
 LUT_BYTES = LUT_SIZE * LUT_SIZE * 4  # two half floats a texel
 BAKE_UNIT = 0  # the source cube's unit while a bake draws
 GL_TEXTURE_CUBE_MAP_POSITIVE_X = 0x8515
+BAKE_PROGRAMS = ("ibl_irradiance", "ibl_prefilter")
 _SIGNATURES = {"glCopyTexSubImage2D": (None, ctypes.c_uint, *[ctypes.c_int] * 7)}
 
 
@@ -46,6 +47,7 @@ class EnvironmentMaps:
     irradiance: moderngl.TextureCube
     prefiltered: moderngl.TextureCube
     lods: float
+    programs: tuple[int, ...] = ()  # the bake programs' generations it was baked with
 
     @property
     def nbytes(self) -> int:

@@ -24,7 +24,7 @@ from engine.render.target import OffscreenTarget
 from engine.resources import glsl, images, meshes
 from engine.resources.cube_faces import CubeFaces, find_cube_faces
 from engine.resources.finder import AssetFinder, inside, relative_path
-from engine.resources.ibl import LUT_BYTES, EnvironmentMaps, IblBaker
+from engine.resources.ibl import BAKE_PROGRAMS, LUT_BYTES, EnvironmentMaps, IblBaker
 from engine.resources.input_policy import InputLimits
 from engine.resources.models import ModelData, load_model, split_embedded_key
 from engine.resources.models.files import decode_image
@@ -510,6 +510,8 @@ class ResourceManager:
         maps = self._environments.get(name)
         if maps is None:
             maps = self._environments[name] = self._bake(name, None)
+        elif maps.programs != self._bake_programs():
+            self._bake(name, maps)  # a bake shader was saved while playing: bake again
         return maps
 
     def environment_changed(self, name: str) -> None:
@@ -525,6 +527,7 @@ class ResourceManager:
         self._clear_gl_errors()
         maps = self._ibl_baker().bake(source, srgb=True, into=into)  # 8-bit skies hold sRGB
         self._check_gl(f"baking the image-based light of cube map {name!r}")
+        maps.programs = self._bake_programs()
         self.ibl_bakes += 1
         return maps
 
@@ -540,6 +543,10 @@ class ResourceManager:
             self._check_open()
             self._brdf_lut = self._ibl_baker().brdf_lut()
         return self._brdf_lut
+
+    def _bake_programs(self) -> tuple[int, ...]:
+        """The bake programs' generations: a hot reload of one changes them."""
+        return tuple(self.program_generation(name) for name in BAKE_PROGRAMS)
 
     def _ibl_baker(self) -> IblBaker:
         if self._baker is None:

@@ -194,3 +194,17 @@ def test_pbr_clear_coat_base_layers_show_their_labels(corpus):
     pixels = corpus("ClearCoatTest/glTF-Binary/ClearCoatTest.glb")
     dark_text = (pixels.sum(axis=2) < 150).mean()
     assert 0.005 < dark_text < 0.5, dark_text
+
+
+def test_a_saved_bake_shader_bakes_the_sky_again(ctx, tmp_path, stages):
+    model = write_spheres(tmp_path / "reload.glb", metals=(1.0,), roughness=(0.5,))
+    stage = SphereStage(ctx, model, size=(64, 32), lights=False)
+    stages.append(stage)
+    stage.draw()
+    resources = stage.resources
+    program, files = resources.compile_program("ibl_prefilter")  # what a hot reload does
+    resources.replace_program("ibl_prefilter", program, files)
+    stage.draw(0.1)
+    assert resources.ibl_bakes == 2, "the new prefilter shader's light, not the old one's"
+    stage.draw(0.2)
+    assert resources.ibl_bakes == 2
