@@ -208,3 +208,63 @@ def test_a_saved_bake_shader_bakes_the_sky_again(ctx, tmp_path, stages):
     assert resources.ibl_bakes == 2, "the new prefilter shader's light, not the old one's"
     stage.draw(0.2)
     assert resources.ibl_bakes == 2
+
+
+def test_pbr_reads_the_emissive_texture_on_the_second_uv_set(corpus):
+    pixels = corpus("MultiUVTest/glTF-Binary/MultiUVTest.glb", sky=False, light=False)
+    r, g, b = pixels[..., 0], pixels[..., 1], pixels[..., 2]
+    green = (g > 100) & (g > r + 40) & (g > b + 40)
+    assert green.sum() > 200, "the glTF logo is on TEXCOORD_1"
+
+
+def test_pbr_applies_texture_transforms(corpus):
+    pixels = corpus("TextureTransformTest/glTF/TextureTransformTest.gltf", sky=False)
+    top = pixels[: pixels.shape[0] // 2]
+    r, g, b = top[..., 0], top[..., 1], top[..., 2]
+    assert ((r > 150) & (g > 150) & (b < 80)).sum() < 100, "yellow: the offset was not applied"
+
+
+def map_png(rgb: tuple[int, int, int]) -> bytes:
+    import io
+
+    stream = io.BytesIO()
+    Image.new("RGB", (4, 4), rgb).save(stream, format="PNG")
+    return stream.getvalue()
+
+
+@pytest.mark.parametrize(
+    ("slot", "rgb"),
+    [("metallicRoughnessTexture", (0, 0, 255)), ("occlusionTexture", (40, 40, 40))],
+)
+def test_data_maps_change_the_surface_as_the_file_says(ctx, tmp_path, stages, slot, rgb):
+    """Beside a gold metal sphere of roughness factor 1 (rough) and 0 (smooth): a map of
+    roughness 0 (green) and metal 1 (blue) makes the rough one a mirror (more of the
+    sky's detail); an occlusion map of 0.16 darkens the smooth one's sky light."""
+    factor = 1.0 if slot.startswith("metal") else 0.0
+    plain = write_spheres(tmp_path / "plain.glb", colour=(1.0, 0.8, 0.4, 1.0), metals=(1.0,),
+                          roughness=(factor,))  # fmt: skip
+    mapped = tmp_path / "mapped.glb"
+    from tools.model_files import GltfBuilder
+    from tools.pbr_spheres import sphere
+
+    g = GltfBuilder()
+    material = g.material("m", (1.0, 0.8, 0.4, 1.0), metallic=1.0, roughness=0.0)
+    where = g.doc["materials"][material]
+    holder = where["pbrMetallicRoughness"] if slot.startswith("metallic") else where
+    holder[slot] = {"index": g.image(map_png(rgb))}
+    where["pbrMetallicRoughness"]["roughnessFactor"] = factor
+    shape = sphere()
+    shape.material = material
+    g.scene([g.node("s", g.mesh([shape]))])
+    g.write_glb(mapped)
+    drawn = []
+    for path in (plain, mapped):
+        stage = SphereStage(ctx, path, size=(160, 80), lights=False, distance=3.0)
+        stages.append(stage)
+        drawn.append(stage.draw().astype(float)[20:60, 60:100] @ [0.2126, 0.7152, 0.0722])
+    before, after = drawn
+    if slot.startswith("metal"):
+        detail = [np.abs(np.diff(d, axis=1)).mean() for d in drawn]
+        assert detail[1] > 2.0 * detail[0], detail
+    else:
+        assert after.mean() < 0.6 * before.mean(), (after.mean(), before.mean())
