@@ -268,3 +268,34 @@ def test_data_maps_change_the_surface_as_the_file_says(ctx, tmp_path, stages, sl
         assert detail[1] > 2.0 * detail[0], detail
     else:
         assert after.mean() < 0.6 * before.mean(), (after.mean(), before.mean())
+
+
+@pytest.mark.parametrize("shadows", [True, False])
+def test_a_pbr_ground_receives_the_sun_shadow_of_a_pbr_sphere(ctx, tmp_path, stages, shadows):
+    from engine.components import Camera, Sun
+    from tools.model_files import GltfBuilder, box
+    from tools.pbr_spheres import sphere
+
+    g = GltfBuilder()
+    white = g.material("white", (0.8, 0.8, 0.8, 1.0), metallic=0.0, roughness=0.8)
+    ground, ball = box((6.0, 0.1, 6.0)), sphere()
+    ground.material = ball.material = white
+    g.scene([
+        g.node("ground", g.mesh([ground]), translation=(0.0, -1.2, 0.0)),
+        g.node("ball", g.mesh([ball]), translation=(0.0, 0.5, 0.0)),
+    ])  # fmt: skip
+    model = g.write_glb(tmp_path / "shadow.glb")
+    stage = SphereStage(
+        ctx, model, size=(96, 96), lights=False, passes=("sun_shadows", "skybox", "pbr")
+    )
+    stages.append(stage)
+    stage.world.create_entity(Sun(direction=(0.0, -1.0, 0.0), intensity=1.0, shadows=shadows))
+    for _, camera in stage.world.query_component(Camera):
+        camera.position, camera.pitch = (0.0, 3.0, 7.0), -35.0
+    pixels = stage.draw().astype(float)
+    ground_row = pixels[39:44] @ [0.2126, 0.7152, 0.0722]  # the ground just below the ball
+    under, beside = ground_row[:, 44:52].mean(), ground_row[:, 8:16].mean()
+    if shadows:
+        assert under < 0.7 * beside, (under, beside)
+    else:
+        assert abs(under - beside) < 0.1 * beside, (under, beside)
