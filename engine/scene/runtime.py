@@ -55,6 +55,10 @@ def undrawn_warnings(
         drawers = [n for n, cls in scene_passes.items() if _draws(cls, kinds)]
         if drawers and not any(n in order for n in drawers):
             missing.setdefault(" or ".join(repr(n) for n in drawers), []).append(definition.name)
+        model = definition.components.get("model")
+        if isinstance(model, dict) and model.get("shading") == "pbr" and "pbr" not in order:
+            # its parts get their marker when the file loads; the scene file says it now
+            missing.setdefault(repr("pbr"), []).append(definition.name)
         settings = definition.components.get("pass_settings")
         if settings is not None and settings["pass"] not in order:
             missing.setdefault(repr(settings["pass"]), []).append(definition.name)

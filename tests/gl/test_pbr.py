@@ -299,3 +299,31 @@ def test_a_pbr_ground_receives_the_sun_shadow_of_a_pbr_sphere(ctx, tmp_path, sta
         assert under < 0.7 * beside, (under, beside)
     else:
         assert abs(under - beside) < 0.1 * beside, (under, beside)
+
+
+def test_a_pbr_model_in_a_scene_without_the_pass_is_named(caplog):
+    import logging
+
+    from engine.plugins import discover_plugins
+    from engine.scene.runtime import pass_order, warn_undrawn
+    from tests.conftest import ASSETS, SHADERS
+
+    plugins = discover_plugins()
+    text = """
+[scene]
+passes = ["skybox", "lit"]
+
+[[entities]]
+name = "camera"
+camera = {}
+
+[[entities]]
+name = "helmet"
+transform = {}
+model = { source = "models/spheres.glb", shading = "pbr" }
+"""
+    scene = plugins.loader([ASSETS], [SHADERS]).loads(text, source="helmet.toml")
+    with caplog.at_level(logging.WARNING):
+        warn_undrawn(scene, pass_order(scene, plugins.passes), plugins.passes)
+    lines = [r.getMessage() for r in caplog.records if "'pbr'" in r.getMessage()]
+    assert len(lines) == 1 and "('helmet')" in lines[0], lines
