@@ -537,6 +537,10 @@ class ResourceManager:
         if maps is not None:
             maps.release()
 
+    @property
+    def has_brdf_lut(self) -> bool:
+        return self._brdf_lut is not None
+
     def brdf_lut(self) -> moderngl.Texture:
         """The split-sum BRDF table, made once on the GPU."""
         if self._brdf_lut is None:

@@ -74,9 +74,11 @@ class PbrPass(InstancedMeshPass):
             return call  # a shadow map's or a debug view's stage: no light to sample
         name, rotation = environment_of(frame, str(batch.uniforms.get("_environment", "")))
         resources = frame.resources
+        bakes, had_lut = resources.ibl_bakes, resources.has_brdf_lut
         maps = resources.environment(name)
         lut = resources.brdf_lut()
-        restore_frame(frame)  # a bake drew into its own targets with its own state
+        if resources.ibl_bakes != bakes or not had_lut:
+            restore_frame(frame)  # a bake drew into its own targets with its own state
         call.textures += [
             (maps.irradiance, IRRADIANCE_UNIT),
             (maps.prefiltered, PREFILTERED_UNIT),
