@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import moderngl
 import numpy as np
 import pytest
 
@@ -300,3 +301,76 @@ def test_an_alpha_masked_material_casts_its_cut_out_shape(ctx, tmp_path):
         shadowed[cutout] = float((picture[near] < 0.5 * lit).mean())
     assert shadowed[0.0] > 0.0
     assert 0.3 < shadowed[0.5] / max(shadowed[0.0], 1e-9) < 0.8, shadowed
+
+
+class GLWork:
+    """Counts draw calls and bytes written into buffers while installed (``monkeypatch``)."""
+
+    def __init__(self, monkeypatch: pytest.MonkeyPatch) -> None:
+        self.draws = self.uploaded = 0
+        render, write = moderngl.VertexArray.render, moderngl.Buffer.write
+
+        def counted_render(vao, *args, **kwargs):
+            self.draws += 1
+            return render(vao, *args, **kwargs)
+
+        def counted_write(buffer, data, *args, **kwargs):
+            self.uploaded += len(data)
+            return write(buffer, data, *args, **kwargs)
+
+        monkeypatch.setattr(moderngl.VertexArray, "render", counted_render)
+        monkeypatch.setattr(moderngl.Buffer, "write", counted_write)
+
+    def take(self) -> tuple[int, int]:
+        """Draws and bytes since the last call."""
+        counts = (self.draws, self.uploaded)
+        self.draws = self.uploaded = 0
+        return counts
+
+
+def test_a_still_scene_walks_no_material_and_uploads_nothing(ctx, world, monkeypatch):
+    """Issue 22's single-sided anomaly: the shadow pass walked every material each frame.
+
+    Work is counted, not timed: after the first frames, still frames look at no material,
+    draw no shadow map and upload no instance record, one draw per batch; a material
+    assigned to is looked at alone, and a new entity rebuilds the set once.
+    """
+    ground_and_box(world, sun_direction(50.0, 30.0), box_material={"double_sided": False})
+    for index in range(200):
+        world.create_entity(
+            Transform(position=(index % 20 - 10.0, 4.0, index // 20 - 5.0), scale=(0.2,) * 3),
+            Mesh("cube"),
+            Material("lit", double_sided=False),
+        )
+    scene = Scene(ctx, world)
+    work = GLWork(monkeypatch)
+    try:
+        scene.draw()
+        shadows = scene.renderer.pipeline.get("sun_shadows")
+        walks = shadows.non_casters.walks
+        assert walks == 202
+        first_draws, first_bytes = work.take()
+        assert first_bytes > 200 * 64  # the instance records, once
+        scene.draw()  # the store adopted the transforms during frame 1: its maps again
+        work.take()
+        for _ in range(3):
+            scene.draw()
+            draws, uploaded = work.take()
+            assert draws == 3  # ground, box, cubes: one draw each, no shadow map
+            assert uploaded < 4096  # uniforms that change at most; no instance records
+        assert first_draws > draws
+        assert shadows.cascades_drawn == 0
+        assert shadows.non_casters.walks == walks
+        box = world.entity_named("box")
+        assert box is not None
+        world.component(box, Material).cast_shadows = False
+        scene.draw()
+        assert shadows.non_casters.walks == walks + 1
+        assert shadows.non_casters.get(world) == {box}
+        assert shadows.cascades_drawn >= 1  # the box's shadow is gone from the maps
+        world.create_entity(Transform(), Mesh("cube"), Material("lit"))
+        scene.draw()
+        assert shadows.non_casters.walks == walks + 1 + 203
+        assert shadows.non_casters.get(world) == {box}
+    finally:
+        scene.release()

@@ -81,6 +81,7 @@ class SunShadowPass(RenderPass):
         self._structure: object = None  # esper's mesh query list: a new one, a new scene
         self._positions = np.zeros((0, 3), dtype=np.float32)  # last frame's, per store row
         self._tick = -1
+        self.non_casters = NonCasters()
 
     def render(self, frame: Frame) -> None:
         self.cascades_drawn = self.caster_draws = 0
@@ -98,10 +99,11 @@ class SunShadowPass(RenderPass):
         )  # fmt: skip
         self._ensure_atlas(frame.ctx, resolution, count)
         dirty = self._dirty_tiles(frame, cascades)
-        exclude = _non_casters(frame.world)
+        exclude = self.non_casters.get(frame.world)
         lod = (np.asarray(frame.camera_position, np.float64), self._lod_scale(frame))
+        excluded = repr(sorted(exclude)).encode() if exclude else b""
         for index, cascade in enumerate(cascades):
-            key = b"".join((cascade.matrix.tobytes(), repr(sorted(exclude)).encode()))
+            key = b"".join((cascade.matrix.tobytes(), excluded))
             if self.caching and not dirty[index] and self._keys[index] == key:
                 continue
             self._draw_cascade(frame, index, cascade, exclude, lod)
@@ -209,12 +211,76 @@ class SunShadowPass(RenderPass):
     def release(self) -> None:
         self._release_atlas()
         self._structure = None
+        self.non_casters.forget()
         super().release()
 
 
-def _non_casters(world: World) -> frozenset[int]:
-    """Entities whose material says ``cast_shadows = false``: left out of every map."""
-    return frozenset(e for e, m in world.query_component(Material) if not m.cast_shadows)
+class NonCasters:
+    """Entities whose material says ``cast_shadows = false``: left out of every map.
+
+    Kept between frames, because walking every material each frame was the pass's whole
+    Python cost in a still scene (10,000 cubes: 1-20 ms, swinging with how busy
+    llvmpipe's rasteriser threads kept the shared cores). The set is rebuilt only when
+    esper's material list is a new object (an entity or component came or went); a
+    material assigned to (:class:`~engine.components.Watched`) is looked at alone.
+    ``walks`` counts materials looked at, for tests.
+    """
+
+    def __init__(self) -> None:
+        self.walks = 0
+        self._world: World | None = None
+        self._seen: object = None
+        self._owners: dict[int, list[int]] = {}  # id(material) -> its entities
+        self._materials: dict[int, Material] = {}
+        self._changes: dict[int, Material] = {}
+        self._set: frozenset[int] = frozenset()
+
+    def get(self, world: World) -> frozenset[int]:
+        listed = world.component_list(Material)
+        if world is not self._world or listed is not self._seen:
+            self._rebuild(world, listed)
+        elif self._changes:
+            self._refresh()
+        return self._set
+
+    def _rebuild(self, world: World, listed: list[tuple[int, Material]]) -> None:
+        self.forget()
+        self._world, self._seen = world, listed
+        for entity, material in listed:
+            key = id(material)
+            if key not in self._materials:
+                self._materials[key] = material
+                material.__dict__.setdefault("_watchers", []).append(self._changes)
+            self._owners.setdefault(key, []).append(entity)
+        self.walks += len(listed)
+        self._set = frozenset(
+            e for key, m in self._materials.items() if not m.cast_shadows
+            for e in self._owners[key]
+        )
+
+    def _refresh(self) -> None:
+        changed = set(self._set)
+        for key, material in self._changes.items():
+            self.walks += 1
+            owners = self._owners.get(key, ())
+            if material.cast_shadows:
+                changed.difference_update(owners)
+            else:
+                changed.update(owners)
+        self._changes.clear()
+        self._set = frozenset(changed)
+
+    def forget(self) -> None:
+        """Stop hearing about the materials (a new scene, or the pass released)."""
+        for material in self._materials.values():
+            watchers = material.__dict__.get("_watchers", [])
+            if self._changes in watchers:
+                watchers.remove(self._changes)
+        self._materials.clear()
+        self._owners.clear()
+        self._changes.clear()
+        self._world = self._seen = None
+        self._set = frozenset()
 
 
 def _touches(cascade: Cascade, points: np.ndarray, reach: np.ndarray) -> bool:
