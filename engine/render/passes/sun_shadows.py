@@ -253,10 +253,8 @@ class NonCasters:
                 material.__dict__.setdefault("_watchers", []).append(self._changes)
             self._owners.setdefault(key, []).append(entity)
         self.walks += len(listed)
-        self._set = frozenset(
-            e for key, m in self._materials.items() if not m.cast_shadows
-            for e in self._owners[key]
-        )
+        off = [key for key, material in self._materials.items() if not material.cast_shadows]
+        self._set = frozenset(e for key in off for e in self._owners[key])
 
     def _refresh(self) -> None:
         changed = set(self._set)
