@@ -33,9 +33,15 @@ void main() {
     if (albedo.a < u_alpha_cutoff) {
         discard;
     }
+#ifdef NO_BUMP
+    // No normal map (the lit pass's choice): the tangent frame is never read, so the
+    // linker drops its varyings and the vertex stage's tangent arithmetic.
+    vec3 n = normalize(v_normal);
+#else
     vec2 bump_uv = model_uv(u_bump_uv, v_texcoord);
     vec3 n = u_use_bump ? bumped_normal(u_bump, bump_uv, v_normal, v_tangent, v_bitangent)
                         : normalize(v_normal);
+#endif
     if (gl_FrontFacing != (v_handedness > 0.0)) {
         n = -n;  // a double-sided surface seen from behind is lit on that side
     }

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from engine.components import Material, Mesh, Transform
+from engine.render.frame import with_defines
 from engine.render.instancing import InstancedMeshPass
 from engine.render.pass_base import Phase
 
@@ -49,3 +50,15 @@ class LitMeshPass(InstancedMeshPass):
         uniforms["u_use_bump"] = int("u_bump" in material.textures)
         uniforms["u_alpha_cutoff"] = float(material.alpha_cutoff)
         return uniforms
+
+    def program_for(self, material: Material) -> str:
+        """The material's program, with ``NO_BUMP`` where it names no normal map.
+
+        Without a bump map the fragment stage never reads the tangent frame, so the linker
+        drops six varyings and the vertex stage's tangent arithmetic: on llvmpipe, where a
+        frame of many small meshes is vertex-bound, 10,000 cubes draw in 0.83-0.92x the
+        time, the same picture to the bit (issue 22).
+        """
+        if "u_bump" in material.textures:
+            return material.program
+        return with_defines(material.program, "NO_BUMP")
