@@ -12,6 +12,8 @@ happened:
   bulk, uploaded where they changed, see ``engine/resources/instance_texture.py``);
 - culling tests every instance's bounding sphere against the frustum in one numpy call,
   and is skipped when neither the camera nor any instance moved;
+- opaque instances are drawn nearest first (batches by their nearest member), so on a
+  renderer that tests depth early a hidden fragment is not shaded;
 - what a frame draws is one buffer of per-instance records per pass (:class:`InstanceBuffer`:
   model matrix rows and colour, gathered from the store in one numpy indexing), rewritten
   only when the visible set or a visible instance changed; each batch draws a range of it.
@@ -272,6 +274,10 @@ class InstancedMeshPass(PreparedPass):
     def __init__(self) -> None:
         super().__init__()
         self.culling = True  # False draws every member (for comparisons and debugging)
+        # Opaque instances nearest first, batches by their nearest member: on a CPU
+        # renderer a fragment behind one already drawn fails the depth test before it
+        # is shaded. Costs an argsort when the plan is remade (something moved).
+        self.front_to_back = True
         self._reset_state()
 
     def _reset_state(self) -> None:
@@ -522,6 +528,7 @@ class InstancedMeshPass(PreparedPass):
             eye.tobytes(),
             store.tick,
             self.culling,
+            self.front_to_back,
             self._revision,
             frame.exclude,
         )
@@ -574,6 +581,7 @@ class InstancedMeshPass(PreparedPass):
         lists: list[np.ndarray] = []
         base = 0
         translucent: list[np.ndarray] = []
+        opaque: list[tuple[float, Batch, np.ndarray]] = []
         if visible.size:
             starts = np.flatnonzero(np.diff(batch_ids, prepend=-1))
             ends = np.append(starts[1:], visible.size)
@@ -583,9 +591,16 @@ class InstancedMeshPass(PreparedPass):
                 if batch.phase is Phase.TRANSPARENT:
                     translucent.append(picked)
                     continue
-                lists.append(members.rows[picked])
-                plan.append((batch, base, end - start, 0.0))
-                base += end - start
+                if self.front_to_back:
+                    picked, nearest = _nearest_first(picked, centres, radii, eye)
+                else:
+                    nearest = 0.0
+                opaque.append((nearest, batch, picked))
+        opaque.sort(key=lambda item: item[0])  # stable: ties keep batch order
+        for _nearest, batch, picked in opaque:
+            lists.append(members.rows[picked])
+            plan.append((batch, base, picked.size, 0.0))
+            base += picked.size
         if translucent:
             picked = np.concatenate(translucent)
             distance = np.linalg.norm(centres[picked] - eye, axis=1)
@@ -620,6 +635,16 @@ class InstancedMeshPass(PreparedPass):
         apply_material(program, batch.material, frame, into=call)
         call.vao = resources.vertex_array(batch.mesh, program_name)
         return call
+
+
+def _nearest_first(
+    picked: np.ndarray, centres: np.ndarray, radii: np.ndarray, eye: np.ndarray
+) -> tuple[np.ndarray, float]:
+    """``picked`` members sorted by the distance from the eye to their sphere's near side,
+    and the smallest such distance (where the batch starts, for ordering batches)."""
+    near = np.linalg.norm(centres[picked] - eye, axis=1) - radii[picked]
+    order = np.argsort(near, kind="stable")
+    return picked[order], float(near[order[0]])
 
 
 def _marker_types() -> Iterable[type[PassMarker]]:

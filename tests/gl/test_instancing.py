@@ -326,3 +326,37 @@ transform = {{ position = [{i * 3.0 - 6.0}, 0.0, 0.0] }}
         assert drawn.mesh_pass().stats() == {"instances": 5, "batches": 2}
     finally:
         drawn.close()
+
+
+def test_opaque_instances_draw_nearest_first_with_the_same_picture(ctx, world) -> None:
+    """Front to back: a fragment behind one already drawn fails the depth test unshaded.
+
+    The order is checked on the instance records the pass uploads (the rows it draws), in
+    a random field; the batch starting nearest comes first; the picture is the one drawn
+    in batch order.
+    """
+    rng = np.random.default_rng()
+    world.create_entity(Camera(position=(0.0, 2.0, 12.0)))
+    world.create_entity(Light(position=(0.0, 10.0, 10.0), radius=80.0))
+    for index in range(120):
+        x, y, z = rng.uniform(-6.0, 6.0), rng.uniform(-2.0, 4.0), rng.uniform(-30.0, 4.0)
+        kind = "cube" if index % 2 else "sphere"
+        world.create_entity(Transform(position=(x, y, z)), Mesh(kind), Material("lit"))
+    scene = Scene(ctx, world, passes=("lit",))
+    try:
+        sorted_picture = scene.draw()
+        lit = scene.mesh_pass()
+        view = next(iter(lit._views.values()))
+        store = world.transforms
+        eye = np.array([0.0, 2.0, 12.0])
+        starts = [base for _batch, base, _count, _depth in view.plan]
+        rows = view.buffer._rows
+        distance = np.linalg.norm(store.instance_data[rows, :3, 3] - eye, axis=1)
+        for _batch, base, count, _depth in view.plan:
+            assert np.all(np.diff(distance[base : base + count]) >= -1.0)  # radius slack
+        assert distance[starts[0]] <= distance[starts[1]] + 1.0
+        lit.front_to_back = False
+        unsorted_picture = scene.draw()
+        assert np.abs(sorted_picture - unsorted_picture).mean() < 0.01
+    finally:
+        scene.close()
