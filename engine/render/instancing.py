@@ -42,10 +42,17 @@ from engine.render.binding import (
     set_uniform,
 )
 from engine.render.culling import frustum_planes, spheres_visible
-from engine.render.frame import Frame
+from engine.render.frame import Frame, with_defines
 from engine.render.pass_base import Phase
 from engine.render.prepared import PreparedPass
 from engine.render.state import RenderState
+from engine.render.static_batches import (
+    CELL,
+    Group,
+    cell_of,
+    merged_vertices,
+    upload_group,
+)
 from engine.transform_store import TransformStore
 from engine.world import World
 
@@ -224,6 +231,7 @@ class _View:
     buffer: InstanceBuffer
     key: tuple[Any, ...] | None = None
     plan: list[tuple[Batch, int, int, float]] = field(default_factory=list)
+    groups: list[Group] = field(default_factory=list)  # static groups in view, nearest first
 
 
 @dataclass
@@ -234,7 +242,12 @@ class _Members:
     rows: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     batch: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     local: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), dtype=np.float64))
+    since: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # frame
+    grouped: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     count: int = 0
+
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        return (self.entity, self.rows, self.batch, self.local, self.since, self.grouped)
 
     def grow(self, needed: int) -> None:
         capacity = self.rows.shape[0]
@@ -245,6 +258,8 @@ class _Members:
         self.rows = _resized(self.rows, new)
         self.batch = _resized(self.batch, new)
         self.local = _resized(self.local, new)
+        self.since = _resized(self.since, new)
+        self.grouped = _resized(self.grouped, new)
 
 
 def _resized(array: np.ndarray, rows: int) -> np.ndarray:
@@ -270,6 +285,9 @@ class InstancedMeshPass(PreparedPass):
     # True: the pass's programs include include/sun.glsl and get the sun's defines
     # (Frame.shading_program); a plugin pass opts in the same way.
     receives_sun: ClassVar[bool] = False
+    # True: members still for ``settle_frames`` frames are merged into static groups
+    # (engine/render/static_batches.py); the pass's programs must take ``STATIC``.
+    static_batching: ClassVar[bool] = False
 
     def __init__(self) -> None:
         super().__init__()
@@ -278,6 +296,12 @@ class InstancedMeshPass(PreparedPass):
         # renderer a fragment behind one already drawn fails the depth test before it
         # is shaded. Costs an argsort when the plan is remade (something moved).
         self.front_to_back = True
+        # Frames a member holds still before it joins a static group; 0 (the default)
+        # keeps every member instanced. Opt in: on llvmpipe merging paid 0.82-0.97x with
+        # everything in view and cost 1.02-1.46x where most of the field is culled
+        # (README, "Static batching"); 30 is a reasonable setting.
+        self.settle_frames = 0
+        self.static_cell = CELL  # world units a side of a static group's cell
         self._reset_state()
 
     def _reset_state(self) -> None:
@@ -298,6 +322,15 @@ class InstancedMeshPass(PreparedPass):
         for view in self._views.values():
             view.key = None
         self._blended_members = 0
+        for group in getattr(self, "_groups", {}).values():
+            group.release()
+        self._groups: dict[tuple[int, tuple[int, int, int]], Group] = {}
+        self._group_of: dict[int, tuple[int, tuple[int, int, int]]] = {}
+        self._group_revision = 0
+        self._frames = 0
+        self._tick_seen = -1
+        self._mesh_data: dict[int, Any] = {}  # batch id -> its MeshData, or None: not mergeable
+        self.group_builds = 0  # groups (re)built, for tests
 
     # ---- hooks -----------------------------------------------------------------------
 
@@ -328,11 +361,15 @@ class InstancedMeshPass(PreparedPass):
             self._seen = rows
         if self._changes:
             self._refresh_changed()
+        if self.static_batching and frame.view_name == "main" and not frame.shadow_caster:
+            self._frames += 1
+            self._settle(frame)
         view = self._views.get(frame.view_name)
         if view is None:
             view = self._views[frame.view_name] = _View(InstanceBuffer(frame.ctx))
         plan = self._plan_frame(frame, view)
-        return [self._draw(frame, view, *item) for item in plan]
+        calls = [self._draw_group(frame, group) for group in view.groups]
+        return calls + [self._draw(frame, view, *item) for item in plan]
 
     def release(self) -> None:
         self._forget_world()
@@ -345,9 +382,14 @@ class InstancedMeshPass(PreparedPass):
         """Members and batches now held (for tests and the stats overlay)."""
         return {"instances": self._members.count, "batches": len(self._batches)}
 
+    def static_groups(self) -> int:
+        """Static groups now held (merged still members; see ``settle_frames``)."""
+        return len(self._groups)
+
     def instance_bytes(self) -> int:
         """GPU bytes of the per-view instance buffers this pass holds."""
-        return sum(view.buffer.nbytes for view in self._views.values())
+        views = sum(view.buffer.nbytes for view in self._views.values())
+        return views + sum(group.nbytes for group in self._groups.values())
 
     # ---- membership ------------------------------------------------------------------
 
@@ -387,6 +429,8 @@ class InstancedMeshPass(PreparedPass):
         members.batch[index] = batch.id
         members.local[index, :3] = batch.centre
         members.local[index, 3] = batch.radius
+        members.since[index] = self._frames
+        members.grouped[index] = False
         batch.members += 1
         if batch.phase is Phase.TRANSPARENT:
             self._blended_members += 1
@@ -404,6 +448,8 @@ class InstancedMeshPass(PreparedPass):
         members = self._members
         last = members.count - 1
         comps = self._components[index]
+        if members.grouped[index]:
+            self._ungroup(entity)
         batch = self._by_id[int(members.batch[index])]
         batch.members -= 1
         if batch.phase is Phase.TRANSPARENT:
@@ -413,7 +459,7 @@ class InstancedMeshPass(PreparedPass):
             del self._by_id[batch.id]
         if index != last:  # move the last member into the hole
             moved = self._entities[last]
-            for array in (members.entity, members.rows, members.batch, members.local):
+            for array in members.arrays():
                 array[index] = array[last]
             self._entities[index] = moved
             self._components[index] = self._components[last]
@@ -518,6 +564,7 @@ class InstancedMeshPass(PreparedPass):
         counters = frame.counters
         if count == 0:
             view.plan = []
+            view.groups = []
             return view.plan
         assert self._world is not None
         store = self._world.transforms
@@ -530,12 +577,13 @@ class InstancedMeshPass(PreparedPass):
             self.culling,
             self.front_to_back,
             self._revision,
+            self._group_revision,
             frame.exclude,
         )
         if key != view.key:
             view.plan = self._make_plan(view_projection, eye, store, view, frame.exclude)
             view.key = key
-        drawn = sum(item[2] for item in view.plan)
+        drawn = sum(item[2] for item in view.plan) + sum(len(g.entities) for g in view.groups)
         counters.batches += len({item[0].id for item in view.plan})
         counters.instances_culled += count - drawn
         return view.plan
@@ -571,6 +619,11 @@ class InstancedMeshPass(PreparedPass):
             shown = np.ones(count, dtype=bool)
         if exclude:
             shown &= ~np.isin(members.entity[:count], np.fromiter(exclude, dtype=np.int64))
+        if self._groups:
+            view.groups, kept = self._groups_in_view(planes, eye, exclude)
+            shown &= ~members.grouped[:count] | kept
+        else:
+            view.groups = []
         visible = np.flatnonzero(shown)
         batch_ids = members.batch[:count][visible]
         if batch_ids.size and batch_ids.min() != batch_ids.max():
@@ -617,6 +670,137 @@ class InstancedMeshPass(PreparedPass):
         rows = np.concatenate(lists) if lists else np.zeros(0, dtype=np.int64)
         view.buffer.set(rows, store)
         return plan
+
+    # ---- static groups ---------------------------------------------------------------
+
+    def _settle(self, frame: Frame) -> None:
+        """Note who moved since the last frame, ungroup them, group who held still."""
+        if self.settle_frames <= 0:
+            if self._groups:
+                for entity in list(self._group_of):
+                    self._ungroup(entity)
+                self._rebuild_groups(frame)
+            return
+        assert self._world is not None
+        store = self._world.transforms
+        members = self._members
+        count = members.count
+        if store.tick != self._tick_seen:
+            rows = members.rows[:count]
+            moved = np.flatnonzero(store.versions[rows] > self._tick_seen)
+            members.since[moved] = self._frames
+            for index in moved[members.grouped[moved]].tolist():
+                self._ungroup(self._entities[index])
+            self._tick_seen = store.tick
+        settled = members.since[:count] <= self._frames - self.settle_frames
+        ready = ~members.grouped[:count] & settled
+        candidates = np.flatnonzero(ready)
+        if candidates.size:
+            self._group(frame, candidates, store)
+        if any(group.dirty for group in self._groups.values()):
+            self._rebuild_groups(frame)
+
+    def _group(self, frame: Frame, candidates: np.ndarray, store: TransformStore) -> None:
+        members = self._members
+        mergeable = np.array([self._mergeable(frame, int(b)) for b in members.batch[candidates]])
+        rows = members.rows[candidates]
+        upright = np.linalg.det(store.instance_data[rows, :3, :3].astype(np.float64)) > 0.0
+        picked = candidates[mergeable & upright]
+        members.since[candidates[~(mergeable & upright)]] = np.iinfo(np.int64).max // 2
+        cells = cell_of(store.instance_data[members.rows[picked], :3, 3], self.static_cell)
+        for index, cell in zip(picked.tolist(), map(tuple, cells.tolist()), strict=True):
+            key = (int(members.batch[index]), cell)
+            group = self._groups.get(key)
+            if group is None:
+                group = self._groups[key] = Group(key[0], cell)
+            entity = self._entities[index]
+            group.entities.add(entity)
+            group.dirty = True
+            self._group_of[entity] = key
+            members.grouped[index] = True
+
+    def _ungroup(self, entity: int) -> None:
+        key = self._group_of.pop(entity, None)
+        index = self._index.get(entity)
+        if index is not None:
+            self._members.grouped[index] = False
+        group = self._groups.get(key) if key is not None else None
+        if group is not None:
+            group.entities.discard(entity)
+            group.dirty = True
+
+    def _mergeable(self, frame: Frame, batch_id: int) -> bool:
+        """Whether a batch's members may be merged (its mesh data, cached per batch)."""
+        if batch_id not in self._mesh_data:
+            batch = self._by_id[batch_id]
+            gpu = frame.resources.mesh(batch.mesh)
+            plain = gpu.uv1 is None and gpu.skin is None and "@" not in batch.program
+            data = None
+            if plain and batch.phase is not Phase.TRANSPARENT and not batch.material.mirrored:
+                data = frame.resources.build_mesh_data(batch.mesh)
+                if data.indices is None or data.primitive != "triangles":
+                    data = None
+            self._mesh_data[batch_id] = data
+        return self._mesh_data[batch_id] is not None
+
+    def _rebuild_groups(self, frame: Frame) -> None:
+        """Merge the vertices of every group that changed; drop empty ones."""
+        assert self._world is not None
+        store = self._world.transforms
+        for key, group in list(self._groups.items()):
+            if not group.dirty:
+                continue
+            group.release()
+            if not group.entities or key[0] not in self._by_id:
+                del self._groups[key]
+                continue
+            rows = self._members.rows[[self._index[e] for e in group.entities]]
+            records = store.instance_data[rows]
+            vertices, indices = merged_vertices(self._mesh_data[key[0]], records, records[:, 3])
+            group.gpu = upload_group(frame.ctx, vertices, indices, moderngl.TRIANGLES)
+            group.centre = np.array(group.gpu.centre, dtype=np.float64)
+            group.radius = group.gpu.radius
+            group.dirty = False
+            self.group_builds += 1
+        self._group_revision += 1
+
+    def _groups_in_view(
+        self, planes: np.ndarray, eye: np.ndarray, exclude: frozenset[int]
+    ) -> tuple[list[Group], np.ndarray]:
+        """Groups to draw (culled whole, nearest first) and which grouped members to draw
+        as instances instead: those of a group holding an entity this view leaves out."""
+        groups = [g for g in self._groups.values() if g.gpu is not None]
+        kept = np.zeros(self._members.count, dtype=bool)
+        if exclude:
+            split = [g for g in groups if not exclude.isdisjoint(g.entities)]
+            for group in split:
+                kept[[self._index[e] for e in group.entities]] = True
+            groups = [g for g in groups if exclude.isdisjoint(g.entities)]
+        if not groups:
+            return [], kept
+        centres = np.array([g.centre for g in groups])
+        radii = np.array([g.radius for g in groups])
+        shown = spheres_visible(planes, centres, radii) if self.culling else radii >= 0.0
+        near = np.linalg.norm(centres - eye, axis=1) - radii
+        order = [i for i in np.argsort(near, kind="stable").tolist() if shown[i]]
+        return [groups[i] for i in order], kept
+
+    def _draw_group(self, frame: Frame, group: Group) -> DrawCall:
+        batch = self._by_id[group.batch_id]
+        static = with_defines(batch.program, "STATIC")
+        program_name = frame.shading_program(static, sun=self.receives_sun)
+        program = frame.resources.program(program_name)
+        call = DrawCall(program=program, state=batch.state, depth=0.0)
+        call.phase = batch.phase
+        apply_frame(program, frame, call)
+        apply_frame_lights(program, frame, call)
+        for name, value in batch.uniforms.items():
+            set_uniform(program, name, value, call)
+        apply_material(program, batch.material, frame, into=call)
+        assert group.gpu is not None
+        call.vao = frame.resources.mesh_vertex_array(group.gpu, program_name)
+        frame.counters.instances_drawn += len(group.entities)
+        return call
 
     def _draw(
         self, frame: Frame, view: _View, batch: Batch, base: int, count: int, depth: float

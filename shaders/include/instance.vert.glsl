@@ -1,6 +1,15 @@
 // Per-instance data as instanced vertex attributes (divisor 1): the top three rows of
 // the model matrix and a colour, 64 bytes an instance, from the pass's instance buffer
 // (engine/render/instancing.py). The bottom row of an affine matrix is always 0 0 0 1.
+#ifdef STATIC
+// A static batch (engine/render/static_batches.py): vertices already in world space,
+// the instance colour in the vertex colour. The compiler folds the model maths away.
+const vec4 in_instance_colour = vec4(1.0);
+
+mat4 instance_model() {
+    return mat4(1.0);
+}
+#else
 in vec4 in_instance_r0;
 in vec4 in_instance_r1;
 in vec4 in_instance_r2;
@@ -10,6 +19,7 @@ mat4 instance_model() {
     return transpose(mat4(in_instance_r0, in_instance_r1, in_instance_r2,
                           vec4(0.0, 0.0, 0.0, 1.0)));
 }
+#endif
 
 // The inverse transpose up to a positive factor: the cofactor matrix, with the sign of
 // the determinant taken out so a mirrored model keeps its normals pointing outwards.

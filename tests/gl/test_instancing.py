@@ -360,3 +360,46 @@ def test_opaque_instances_draw_nearest_first_with_the_same_picture(ctx, world) -
         assert np.abs(sorted_picture - unsorted_picture).mean() < 0.01
     finally:
         scene.close()
+
+
+def test_still_members_merge_into_static_groups_and_a_mover_leaves_its_group(ctx, world):
+    """Static batching counted, not timed: once settled, a still scene uploads no
+    instance record and draws one call per group; a mover rebuilds its group alone and is
+    drawn instanced; the picture is the instanced one; nothing is left on release."""
+    rng = np.random.default_rng()
+    world.create_entity(Camera(position=(0.0, 3.0, 14.0)))
+    world.create_entity(Light(position=(0.0, 10.0, 10.0), radius=80.0))
+    made = []
+    for index in range(60):
+        x, y, z = rng.uniform(-8.0, 8.0), rng.uniform(-2.0, 4.0), rng.uniform(-20.0, 2.0)
+        turn = tuple(rng.uniform(0.0, 360.0, 3))
+        colour = (*rng.uniform(0.2, 1.0, 3), 1.0)
+        near = index < 30  # 50-unit cells: x < 0 and x >= 0 are never in one
+        x = -abs(x) - 0.5 if near else abs(x) + 0.5
+        transform = Transform(position=(x, y, z), rotation=turn)
+        made.append(world.create_entity(transform, Mesh("cube"), Material("lit", colour=colour)))
+    scene = Scene(ctx, world, passes=("lit",))
+    try:
+        instanced_picture = scene.draw()
+        lit = scene.mesh_pass()
+        lit.static_cell, lit.settle_frames = 50.0, 3
+        for _ in range(4):
+            scene.draw()
+        assert lit.static_groups() >= 2
+        builds = lit.group_builds
+        view = lit._views["main"]
+        uploads = view.buffer.uploads
+        grouped = scene.draw()
+        assert scene.counters.draw_calls == len(view.groups) and not view.plan
+        assert view.buffer.uploads == uploads and lit.group_builds == builds
+        assert np.abs(grouped - instanced_picture).mean() < 0.05
+        world.component(made[0], Transform).position = (-3.0, 0.0, 0.0)
+        scene.draw()
+        assert lit.group_builds == builds + 1  # its group only
+        assert sum(count for _b, _base, count, _d in view.plan) == 1  # it, instanced
+        world.delete_entity(made[-1])
+        scene.draw()
+        assert lit.group_builds == builds + 2
+        assert lit.instance_bytes() > 0
+    finally:
+        scene.close()

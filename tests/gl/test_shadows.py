@@ -374,3 +374,32 @@ def test_a_still_scene_walks_no_material_and_uploads_nothing(ctx, world, monkeyp
         assert shadows.non_casters.get(world) == {box}
     finally:
         scene.release()
+
+
+def test_static_groups_cast_and_receive_the_same_shadows(ctx, world):
+    """A box merged into a static group (the STATIC variant, in the maps too) casts the
+    shadow it cast instanced."""
+    ground_and_box(world, sun_direction(50.0, 30.0))
+    scene = Scene(ctx, world)
+    try:
+        instanced = scene.draw()
+        lit = scene.renderer.pipeline.get("lit")
+        lit.settle_frames = 2
+        box = world.entity_named("box")
+        assert box is not None
+        for _ in range(4):
+            scene.draw()
+        assert box in lit._group_of
+        world.component(box, Transform).position = (0.0, 1.001, 0.0)  # out, maps redrawn
+        scene.draw()
+        assert box not in lit._group_of
+        world.component(box, Transform).position = (0.0, 1.0, 0.0)
+        for _ in range(4):
+            scene.draw()
+        assert box in lit._group_of
+        scene.renderer.pipeline.get("sun_shadows").caching = False  # maps from the groups
+        grouped = scene.draw()
+        assert np.abs(grouped - instanced).mean() < 0.05
+        assert np.abs(grouped - instanced).max() <= 8
+    finally:
+        scene.release()

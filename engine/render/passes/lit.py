@@ -42,6 +42,7 @@ class LitMeshPass(InstancedMeshPass):
     marker = None
     programs = ("lit",)
     receives_sun = True
+    static_batching = True
 
     def batch_uniforms(self, components: tuple[Any, ...]) -> dict[str, Any]:
         material: Material = components[2]
