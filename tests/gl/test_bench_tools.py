@@ -39,3 +39,27 @@ def test_the_shadow_benchmark_runs_and_writes_its_table(tmp_path) -> None:
     results = json.loads(out.read_text())
     assert set(results) == {"demo 64x36", "cubes 1"}
     assert all(set(row) == set(VARIANTS) and min(row.values()) > 0 for row in results.values())
+
+
+def test_the_peers_benchmark_runs_tiny_with_panda3d(tmp_path) -> None:
+    """tools/bench_peers.py end to end, tiny: every variant's child draws and saves a
+    picture that is compared with Tarn's. Panda3D is a benchmark-only extra."""
+    import importlib.util
+    import json
+
+    import pytest
+
+    if importlib.util.find_spec("panda3d") is None:
+        pytest.skip("panda3d is not installed (pip install -e '.[bench]'; CI does not)")
+    from tools.bench_peers import VARIANTS, main
+
+    out = tmp_path / "peers.json"
+    assert main(["--sizes", "64x36", "--rounds", "1", "--frames", "1", "--count", "20",
+                 "--json", str(out), "--out", str(tmp_path)]) == 0  # fmt: skip
+    rows = json.loads(out.read_text())["rows"]
+    assert {(r["workload"], r["variant"]) for r in rows} == {
+        (workload, variant) for workload, variants in VARIANTS.items() for variant in variants
+    }
+    for row in rows:
+        assert row["ms"] > 0
+        assert 0.0 <= row["picture_diff"] < 40.0  # the same cubes, lit a little differently
