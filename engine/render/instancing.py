@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar
 
 import moderngl
@@ -57,6 +57,9 @@ from engine.transform_store import TransformStore
 from engine.world import World
 
 log = logging.getLogger(__name__)
+
+# Built-in meshes that are closed surfaces: seen from outside, no back face ever shows.
+CLOSED = frozenset({"cube", "sphere"})
 
 
 def sync_transforms(frame: Frame) -> TransformStore:
@@ -161,6 +164,9 @@ class Batch:
     centre: np.ndarray  # bounding sphere of the mesh, in its own space
     radius: float
     members: int = 0
+    # A double-sided batch of a closed mesh: the same batch with back faces culled, drawn
+    # for the members the eye is outside of (their back faces can never show).
+    outside: Batch | None = None
 
 
 def freeze(value: Any) -> Any:
@@ -296,6 +302,10 @@ class InstancedMeshPass(PreparedPass):
         # renderer a fragment behind one already drawn fails the depth test before it
         # is shaded. Costs an argsort when the plan is remade (something moved).
         self.front_to_back = True
+        # A double-sided (the default) cube or sphere the eye is outside of draws with back
+        # faces culled: the same picture, half the triangles rasterised (issue 22: the
+        # naive 10,000 cubes drew 2x what Panda3D's did).
+        self.cull_closed = True
         # Frames a member holds still before it joins a static group; 0 (the default)
         # keeps every member instanced. Opt in: on llvmpipe merging paid 0.82-0.97x with
         # everything in view and cost 1.02-1.46x where most of the field is culled
@@ -553,6 +563,10 @@ class InstancedMeshPass(PreparedPass):
         self._next_id += 1
         self._batches[key] = batch
         self._by_id[batch.id] = batch
+        if material.double_sided and phase is not Phase.TRANSPARENT and mesh.kind in CLOSED:
+            cull = "front" if material.mirrored else "back"
+            batch.outside = replace(batch, id=self._next_id, state=state.but(cull=cull))
+            self._next_id += 1
         return batch
 
     # ---- the frame's plan ------------------------------------------------------------
@@ -576,12 +590,15 @@ class InstancedMeshPass(PreparedPass):
             store.tick,
             self.culling,
             self.front_to_back,
+            self.cull_closed,
             self._revision,
             self._group_revision,
             frame.exclude,
         )
         if key != view.key:
-            view.plan = self._make_plan(view_projection, eye, store, view, frame.exclude)
+            culls = self.cull_closed and not frame.shadow_caster
+            reach = near_reach(frame.projection) if culls else -1.0
+            view.plan = self._make_plan(view_projection, eye, store, view, frame.exclude, reach)
             view.key = key
         drawn = sum(item[2] for item in view.plan) + sum(len(g.entities) for g in view.groups)
         counters.batches += len({item[0].id for item in view.plan})
@@ -608,7 +625,11 @@ class InstancedMeshPass(PreparedPass):
         store: TransformStore,
         view: _View,
         exclude: frozenset[int],
+        reach: float = -1.0,
     ) -> list[tuple[Batch, int, int, float]]:
+        """``reach``: how far the near plane's corners are from the eye; members of a
+        closed mesh's batch farther than that from their sphere draw with back faces
+        culled (negative: never, as in a shadow map, whose biases assume both sides)."""
         members = self._members
         count = members.count
         planes = frustum_planes(view_projection)
@@ -644,11 +665,12 @@ class InstancedMeshPass(PreparedPass):
                 if batch.phase is Phase.TRANSPARENT:
                     translucent.append(picked)
                     continue
-                if self.front_to_back:
-                    picked, nearest = _nearest_first(picked, centres, radii, eye)
-                else:
-                    nearest = 0.0
-                opaque.append((nearest, batch, picked))
+                for part, drawn_as in _outside_split(batch, picked, centres, radii, eye, reach):
+                    if self.front_to_back:
+                        part, nearest = _nearest_first(part, centres, radii, eye)
+                    else:
+                        nearest = 0.0
+                    opaque.append((nearest, drawn_as, part))
         opaque.sort(key=lambda item: item[0])  # stable: ties keep batch order
         for _nearest, batch, picked in opaque:
             lists.append(members.rows[picked])
@@ -819,6 +841,34 @@ class InstancedMeshPass(PreparedPass):
         apply_material(program, batch.material, frame, into=call)
         call.vao = resources.vertex_array(batch.mesh, program_name)
         return call
+
+
+def near_reach(projection: np.ndarray) -> float:
+    """The distance from the eye to the near plane's corners, from a GL perspective
+    matrix (an orthographic one: -1, so nothing is culled by :func:`_outside_split`)."""
+    m = np.asarray(projection, dtype=np.float64)
+    if abs(m[3, 2]) < 0.5:  # no perspective divide
+        return -1.0
+    near = m[2, 3] / (m[2, 2] - 1.0)
+    return float(near * np.sqrt(1.0 + 1.0 / m[0, 0] ** 2 + 1.0 / m[1, 1] ** 2))
+
+
+def _outside_split(
+    batch: Batch,
+    picked: np.ndarray,
+    centres: np.ndarray,
+    radii: np.ndarray,
+    eye: np.ndarray,
+    reach: float,
+) -> list[tuple[np.ndarray, Batch]]:
+    """``picked`` cut into members the eye (with the near plane) is outside of, drawn by
+    the batch's back-face-culling twin, and the rest, drawn double-sided as asked."""
+    if batch.outside is None or reach < 0.0:
+        return [(picked, batch)]
+    distance = np.linalg.norm(centres[picked] - eye, axis=1)
+    out = distance > radii[picked] * 1.01 + reach
+    parts = [(picked[out], batch.outside), (picked[~out], batch)]
+    return [(part, drawn_as) for part, drawn_as in parts if part.size]
 
 
 def _nearest_first(

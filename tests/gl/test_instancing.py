@@ -403,3 +403,36 @@ def test_still_members_merge_into_static_groups_and_a_mover_leaves_its_group(ctx
         assert lit.instance_bytes() > 0
     finally:
         scene.close()
+
+
+def test_closed_meshes_seen_from_outside_cull_back_faces_and_from_inside_do_not(ctx, world):
+    """A double-sided cube the eye is outside of draws with back faces culled (half the
+    triangles: counted on the draw's render state), the same picture; a room made of a
+    cube, the eye inside, still shows its walls."""
+    world.create_entity(Camera(position=(0.0, 0.0, 0.0)))
+    world.create_entity(Light(position=(0.0, 3.0, 0.0), radius=80.0))
+    room = world.create_entity(
+        Transform(scale=(6.0, 4.0, 6.0)), Mesh("cube"), Material("lit", colour=(0.8, 0.8, 0.8, 1))
+    )
+    for index in range(8):
+        position = (index * 0.9 - 3.2, -1.0, -4.0)
+        world.create_entity(Transform(position=position, scale=(0.3,) * 3), Mesh("sphere"),
+                            Material("lit"))  # fmt: skip
+    scene = Scene(ctx, world, passes=("lit",))
+    try:
+        culled = scene.draw()
+        lit = scene.mesh_pass()
+        view = lit._views["main"]
+        states = {batch.mesh.kind: batch.state.cull for batch, *_ in view.plan}
+        assert states == {"cube": None, "sphere": "back"}  # inside the room: both sides
+        assert (culled.sum(axis=2) > 30).mean() > 0.9  # the walls fill the frame
+        lit.cull_closed = False
+        assert np.array_equal(scene.draw(), culled)
+        world.delete_entity(room)
+        lit.cull_closed = True
+        outside = scene.draw()
+        assert {batch.state.cull for batch, *_ in view.plan} == {"back"}
+        lit.cull_closed = False
+        assert np.array_equal(scene.draw(), outside)
+    finally:
+        scene.close()
