@@ -6,6 +6,8 @@ the machine's load hits both alike; the figure is each side's median frame (to
 ``ctx.finish()``), the ratio after / before, and the mean |difference| of their last
 pictures in levels of 255. Cases:
 
+- ``closed``: a double-sided cube the eye is outside of drawn with back faces culled,
+  against both sides drawn;
 - ``casters``: the shadow pass's cached non-caster set against walking every material
   each frame (as before), a still scene with a sun; also the engine's own CPU (the frame
   less the time inside draw calls and ``finish``);
@@ -82,6 +84,10 @@ def _static(cell: float) -> Configure:
     return configure
 
 
+def _both_sides(renderer: Renderer) -> None:
+    renderer.pipeline.get("lit").cull_closed = False  # type: ignore[attr-defined]
+
+
 def _nothing(renderer: Renderer) -> None:
     pass
 
@@ -91,6 +97,7 @@ CASES: dict[
     str, tuple[list[str], bool, tuple[bool, ...], list[tuple[str, Configure, Configure]]]
 ] = {
     "casters": (["sun_shadows", "lit"], True, (True, False), [("cached", _walk, _nothing)]),
+    "closed": (["lit"], False, (True,), [("closed, outside", _both_sides, _nothing)]),
     "no_bump": (["lit"], False, (False,), [("NO_BUMP", _plain, _nothing)]),
     "sorted": (["lit"], False, (True,), [("nearest first", _unsorted, _nothing)]),
     "static": (
