@@ -12,6 +12,8 @@ happened:
   bulk, uploaded where they changed, see ``engine/resources/instance_texture.py``);
 - culling tests every instance's bounding sphere against the frustum in one numpy call,
   and is skipped when neither the camera nor any instance moved;
+- opaque instances are drawn nearest first (batches by their nearest member), so on a
+  renderer that tests depth early a hidden fragment is not shaded;
 - what a frame draws is one buffer of per-instance records per pass (:class:`InstanceBuffer`:
   model matrix rows and colour, gathered from the store in one numpy indexing), rewritten
   only when the visible set or a visible instance changed; each batch draws a range of it.
@@ -24,7 +26,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar
 
 import moderngl
@@ -40,14 +42,24 @@ from engine.render.binding import (
     set_uniform,
 )
 from engine.render.culling import frustum_planes, spheres_visible
-from engine.render.frame import Frame
+from engine.render.frame import Frame, with_defines
 from engine.render.pass_base import Phase
 from engine.render.prepared import PreparedPass
 from engine.render.state import RenderState
+from engine.render.static_batches import (
+    CELL,
+    Group,
+    cell_of,
+    merged_vertices,
+    upload_group,
+)
 from engine.transform_store import TransformStore
 from engine.world import World
 
 log = logging.getLogger(__name__)
+
+# Built-in meshes that are closed surfaces: seen from outside, no back face ever shows.
+CLOSED = frozenset({"cube", "sphere"})
 
 
 def sync_transforms(frame: Frame) -> TransformStore:
@@ -152,6 +164,9 @@ class Batch:
     centre: np.ndarray  # bounding sphere of the mesh, in its own space
     radius: float
     members: int = 0
+    # A double-sided batch of a closed mesh: the same batch with back faces culled, drawn
+    # for the members the eye is outside of (their back faces can never show).
+    outside: Batch | None = None
 
 
 def freeze(value: Any) -> Any:
@@ -222,6 +237,7 @@ class _View:
     buffer: InstanceBuffer
     key: tuple[Any, ...] | None = None
     plan: list[tuple[Batch, int, int, float]] = field(default_factory=list)
+    groups: list[Group] = field(default_factory=list)  # static groups in view, nearest first
 
 
 @dataclass
@@ -232,7 +248,12 @@ class _Members:
     rows: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     batch: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     local: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), dtype=np.float64))
+    since: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # frame
+    grouped: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     count: int = 0
+
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        return (self.entity, self.rows, self.batch, self.local, self.since, self.grouped)
 
     def grow(self, needed: int) -> None:
         capacity = self.rows.shape[0]
@@ -243,6 +264,8 @@ class _Members:
         self.rows = _resized(self.rows, new)
         self.batch = _resized(self.batch, new)
         self.local = _resized(self.local, new)
+        self.since = _resized(self.since, new)
+        self.grouped = _resized(self.grouped, new)
 
 
 def _resized(array: np.ndarray, rows: int) -> np.ndarray:
@@ -268,10 +291,27 @@ class InstancedMeshPass(PreparedPass):
     # True: the pass's programs include include/sun.glsl and get the sun's defines
     # (Frame.shading_program); a plugin pass opts in the same way.
     receives_sun: ClassVar[bool] = False
+    # True: members still for ``settle_frames`` frames are merged into static groups
+    # (engine/render/static_batches.py); the pass's programs must take ``STATIC``.
+    static_batching: ClassVar[bool] = False
 
     def __init__(self) -> None:
         super().__init__()
         self.culling = True  # False draws every member (for comparisons and debugging)
+        # Opaque instances nearest first, batches by their nearest member: on a CPU
+        # renderer a fragment behind one already drawn fails the depth test before it
+        # is shaded. Costs an argsort when the plan is remade (something moved).
+        self.front_to_back = True
+        # A double-sided (the default) cube or sphere the eye is outside of draws with back
+        # faces culled: the same picture, half the triangles rasterised (issue 22: the
+        # naive 10,000 cubes drew 2x what Panda3D's did).
+        self.cull_closed = True
+        # Frames a member holds still before it joins a static group; 0 (the default)
+        # keeps every member instanced. Opt in: on llvmpipe merging paid 0.82-0.97x with
+        # everything in view and cost 1.02-1.46x where most of the field is culled
+        # (README, "Static batching"); 30 is a reasonable setting.
+        self.settle_frames = 0
+        self.static_cell = CELL  # world units a side of a static group's cell
         self._reset_state()
 
     def _reset_state(self) -> None:
@@ -292,6 +332,15 @@ class InstancedMeshPass(PreparedPass):
         for view in self._views.values():
             view.key = None
         self._blended_members = 0
+        for group in getattr(self, "_groups", {}).values():
+            group.release()
+        self._groups: dict[tuple[int, tuple[int, int, int]], Group] = {}
+        self._group_of: dict[int, tuple[int, tuple[int, int, int]]] = {}
+        self._group_revision = 0
+        self._frames = 0
+        self._tick_seen = -1
+        self._mesh_data: dict[int, Any] = {}  # batch id -> its MeshData, or None: not mergeable
+        self.group_builds = 0  # groups (re)built, for tests
 
     # ---- hooks -----------------------------------------------------------------------
 
@@ -322,11 +371,15 @@ class InstancedMeshPass(PreparedPass):
             self._seen = rows
         if self._changes:
             self._refresh_changed()
+        if self.static_batching and frame.view_name == "main" and not frame.shadow_caster:
+            self._frames += 1
+            self._settle(frame)
         view = self._views.get(frame.view_name)
         if view is None:
             view = self._views[frame.view_name] = _View(InstanceBuffer(frame.ctx))
         plan = self._plan_frame(frame, view)
-        return [self._draw(frame, view, *item) for item in plan]
+        calls = [self._draw_group(frame, group) for group in view.groups]
+        return calls + [self._draw(frame, view, *item) for item in plan]
 
     def release(self) -> None:
         self._forget_world()
@@ -339,9 +392,14 @@ class InstancedMeshPass(PreparedPass):
         """Members and batches now held (for tests and the stats overlay)."""
         return {"instances": self._members.count, "batches": len(self._batches)}
 
+    def static_groups(self) -> int:
+        """Static groups now held (merged still members; see ``settle_frames``)."""
+        return len(self._groups)
+
     def instance_bytes(self) -> int:
         """GPU bytes of the per-view instance buffers this pass holds."""
-        return sum(view.buffer.nbytes for view in self._views.values())
+        views = sum(view.buffer.nbytes for view in self._views.values())
+        return views + sum(group.nbytes for group in self._groups.values())
 
     # ---- membership ------------------------------------------------------------------
 
@@ -381,6 +439,8 @@ class InstancedMeshPass(PreparedPass):
         members.batch[index] = batch.id
         members.local[index, :3] = batch.centre
         members.local[index, 3] = batch.radius
+        members.since[index] = self._frames
+        members.grouped[index] = False
         batch.members += 1
         if batch.phase is Phase.TRANSPARENT:
             self._blended_members += 1
@@ -398,6 +458,8 @@ class InstancedMeshPass(PreparedPass):
         members = self._members
         last = members.count - 1
         comps = self._components[index]
+        if members.grouped[index]:
+            self._ungroup(entity)
         batch = self._by_id[int(members.batch[index])]
         batch.members -= 1
         if batch.phase is Phase.TRANSPARENT:
@@ -407,7 +469,7 @@ class InstancedMeshPass(PreparedPass):
             del self._by_id[batch.id]
         if index != last:  # move the last member into the hole
             moved = self._entities[last]
-            for array in (members.entity, members.rows, members.batch, members.local):
+            for array in members.arrays():
                 array[index] = array[last]
             self._entities[index] = moved
             self._components[index] = self._components[last]
@@ -501,6 +563,10 @@ class InstancedMeshPass(PreparedPass):
         self._next_id += 1
         self._batches[key] = batch
         self._by_id[batch.id] = batch
+        if material.double_sided and phase is not Phase.TRANSPARENT and mesh.kind in CLOSED:
+            cull = "front" if material.mirrored else "back"
+            batch.outside = replace(batch, id=self._next_id, state=state.but(cull=cull))
+            self._next_id += 1
         return batch
 
     # ---- the frame's plan ------------------------------------------------------------
@@ -512,6 +578,7 @@ class InstancedMeshPass(PreparedPass):
         counters = frame.counters
         if count == 0:
             view.plan = []
+            view.groups = []
             return view.plan
         assert self._world is not None
         store = self._world.transforms
@@ -522,13 +589,18 @@ class InstancedMeshPass(PreparedPass):
             eye.tobytes(),
             store.tick,
             self.culling,
+            self.front_to_back,
+            self.cull_closed,
             self._revision,
+            self._group_revision,
             frame.exclude,
         )
         if key != view.key:
-            view.plan = self._make_plan(view_projection, eye, store, view, frame.exclude)
+            culls = self.cull_closed and not frame.shadow_caster
+            reach = near_reach(frame.projection) if culls else -1.0
+            view.plan = self._make_plan(view_projection, eye, store, view, frame.exclude, reach)
             view.key = key
-        drawn = sum(item[2] for item in view.plan)
+        drawn = sum(item[2] for item in view.plan) + sum(len(g.entities) for g in view.groups)
         counters.batches += len({item[0].id for item in view.plan})
         counters.instances_culled += count - drawn
         return view.plan
@@ -553,7 +625,11 @@ class InstancedMeshPass(PreparedPass):
         store: TransformStore,
         view: _View,
         exclude: frozenset[int],
+        reach: float = -1.0,
     ) -> list[tuple[Batch, int, int, float]]:
+        """``reach``: how far the near plane's corners are from the eye; members of a
+        closed mesh's batch farther than that from their sphere draw with back faces
+        culled (negative: never, as in a shadow map, whose biases assume both sides)."""
         members = self._members
         count = members.count
         planes = frustum_planes(view_projection)
@@ -564,6 +640,11 @@ class InstancedMeshPass(PreparedPass):
             shown = np.ones(count, dtype=bool)
         if exclude:
             shown &= ~np.isin(members.entity[:count], np.fromiter(exclude, dtype=np.int64))
+        if self._groups:
+            view.groups, kept = self._groups_in_view(planes, eye, exclude)
+            shown &= ~members.grouped[:count] | kept
+        else:
+            view.groups = []
         visible = np.flatnonzero(shown)
         batch_ids = members.batch[:count][visible]
         if batch_ids.size and batch_ids.min() != batch_ids.max():
@@ -574,6 +655,7 @@ class InstancedMeshPass(PreparedPass):
         lists: list[np.ndarray] = []
         base = 0
         translucent: list[np.ndarray] = []
+        opaque: list[tuple[float, Batch, np.ndarray]] = []
         if visible.size:
             starts = np.flatnonzero(np.diff(batch_ids, prepend=-1))
             ends = np.append(starts[1:], visible.size)
@@ -583,9 +665,17 @@ class InstancedMeshPass(PreparedPass):
                 if batch.phase is Phase.TRANSPARENT:
                     translucent.append(picked)
                     continue
-                lists.append(members.rows[picked])
-                plan.append((batch, base, end - start, 0.0))
-                base += end - start
+                for part, drawn_as in _outside_split(batch, picked, centres, radii, eye, reach):
+                    if self.front_to_back:
+                        part, nearest = _nearest_first(part, centres, radii, eye)
+                    else:
+                        nearest = 0.0
+                    opaque.append((nearest, drawn_as, part))
+        opaque.sort(key=lambda item: item[0])  # stable: ties keep batch order
+        for _nearest, batch, picked in opaque:
+            lists.append(members.rows[picked])
+            plan.append((batch, base, picked.size, 0.0))
+            base += picked.size
         if translucent:
             picked = np.concatenate(translucent)
             distance = np.linalg.norm(centres[picked] - eye, axis=1)
@@ -602,6 +692,137 @@ class InstancedMeshPass(PreparedPass):
         rows = np.concatenate(lists) if lists else np.zeros(0, dtype=np.int64)
         view.buffer.set(rows, store)
         return plan
+
+    # ---- static groups ---------------------------------------------------------------
+
+    def _settle(self, frame: Frame) -> None:
+        """Note who moved since the last frame, ungroup them, group who held still."""
+        if self.settle_frames <= 0:
+            if self._groups:
+                for entity in list(self._group_of):
+                    self._ungroup(entity)
+                self._rebuild_groups(frame)
+            return
+        assert self._world is not None
+        store = self._world.transforms
+        members = self._members
+        count = members.count
+        if store.tick != self._tick_seen:
+            rows = members.rows[:count]
+            moved = np.flatnonzero(store.versions[rows] > self._tick_seen)
+            members.since[moved] = self._frames
+            for index in moved[members.grouped[moved]].tolist():
+                self._ungroup(self._entities[index])
+            self._tick_seen = store.tick
+        settled = members.since[:count] <= self._frames - self.settle_frames
+        ready = ~members.grouped[:count] & settled
+        candidates = np.flatnonzero(ready)
+        if candidates.size:
+            self._group(frame, candidates, store)
+        if any(group.dirty for group in self._groups.values()):
+            self._rebuild_groups(frame)
+
+    def _group(self, frame: Frame, candidates: np.ndarray, store: TransformStore) -> None:
+        members = self._members
+        mergeable = np.array([self._mergeable(frame, int(b)) for b in members.batch[candidates]])
+        rows = members.rows[candidates]
+        upright = np.linalg.det(store.instance_data[rows, :3, :3].astype(np.float64)) > 0.0
+        picked = candidates[mergeable & upright]
+        members.since[candidates[~(mergeable & upright)]] = np.iinfo(np.int64).max // 2
+        cells = cell_of(store.instance_data[members.rows[picked], :3, 3], self.static_cell)
+        for index, cell in zip(picked.tolist(), map(tuple, cells.tolist()), strict=True):
+            key = (int(members.batch[index]), cell)
+            group = self._groups.get(key)
+            if group is None:
+                group = self._groups[key] = Group(key[0], cell)
+            entity = self._entities[index]
+            group.entities.add(entity)
+            group.dirty = True
+            self._group_of[entity] = key
+            members.grouped[index] = True
+
+    def _ungroup(self, entity: int) -> None:
+        key = self._group_of.pop(entity, None)
+        index = self._index.get(entity)
+        if index is not None:
+            self._members.grouped[index] = False
+        group = self._groups.get(key) if key is not None else None
+        if group is not None:
+            group.entities.discard(entity)
+            group.dirty = True
+
+    def _mergeable(self, frame: Frame, batch_id: int) -> bool:
+        """Whether a batch's members may be merged (its mesh data, cached per batch)."""
+        if batch_id not in self._mesh_data:
+            batch = self._by_id[batch_id]
+            gpu = frame.resources.mesh(batch.mesh)
+            plain = gpu.uv1 is None and gpu.skin is None and "@" not in batch.program
+            data = None
+            if plain and batch.phase is not Phase.TRANSPARENT and not batch.material.mirrored:
+                data = frame.resources.build_mesh_data(batch.mesh)
+                if data.indices is None or data.primitive != "triangles":
+                    data = None
+            self._mesh_data[batch_id] = data
+        return self._mesh_data[batch_id] is not None
+
+    def _rebuild_groups(self, frame: Frame) -> None:
+        """Merge the vertices of every group that changed; drop empty ones."""
+        assert self._world is not None
+        store = self._world.transforms
+        for key, group in list(self._groups.items()):
+            if not group.dirty:
+                continue
+            group.release()
+            if not group.entities or key[0] not in self._by_id:
+                del self._groups[key]
+                continue
+            rows = self._members.rows[[self._index[e] for e in group.entities]]
+            records = store.instance_data[rows]
+            vertices, indices = merged_vertices(self._mesh_data[key[0]], records, records[:, 3])
+            group.gpu = upload_group(frame.ctx, vertices, indices, moderngl.TRIANGLES)
+            group.centre = np.array(group.gpu.centre, dtype=np.float64)
+            group.radius = group.gpu.radius
+            group.dirty = False
+            self.group_builds += 1
+        self._group_revision += 1
+
+    def _groups_in_view(
+        self, planes: np.ndarray, eye: np.ndarray, exclude: frozenset[int]
+    ) -> tuple[list[Group], np.ndarray]:
+        """Groups to draw (culled whole, nearest first) and which grouped members to draw
+        as instances instead: those of a group holding an entity this view leaves out."""
+        groups = [g for g in self._groups.values() if g.gpu is not None]
+        kept = np.zeros(self._members.count, dtype=bool)
+        if exclude:
+            split = [g for g in groups if not exclude.isdisjoint(g.entities)]
+            for group in split:
+                kept[[self._index[e] for e in group.entities]] = True
+            groups = [g for g in groups if exclude.isdisjoint(g.entities)]
+        if not groups:
+            return [], kept
+        centres = np.array([g.centre for g in groups])
+        radii = np.array([g.radius for g in groups])
+        shown = spheres_visible(planes, centres, radii) if self.culling else radii >= 0.0
+        near = np.linalg.norm(centres - eye, axis=1) - radii
+        order = [i for i in np.argsort(near, kind="stable").tolist() if shown[i]]
+        return [groups[i] for i in order], kept
+
+    def _draw_group(self, frame: Frame, group: Group) -> DrawCall:
+        batch = self._by_id[group.batch_id]
+        static = with_defines(batch.program, "STATIC")
+        program_name = frame.shading_program(static, sun=self.receives_sun)
+        program = frame.resources.program(program_name)
+        call = DrawCall(program=program, state=batch.state, depth=0.0)
+        call.phase = batch.phase
+        apply_frame(program, frame, call)
+        apply_frame_lights(program, frame, call)
+        for name, value in batch.uniforms.items():
+            set_uniform(program, name, value, call)
+        apply_material(program, batch.material, frame, into=call)
+        assert group.gpu is not None
+        call.vao = frame.resources.mesh_vertex_array(group.gpu, program_name)
+        frame.counters.instances_drawn += len(group.entities)
+        return call
 
     def _draw(
         self, frame: Frame, view: _View, batch: Batch, base: int, count: int, depth: float
@@ -620,6 +841,44 @@ class InstancedMeshPass(PreparedPass):
         apply_material(program, batch.material, frame, into=call)
         call.vao = resources.vertex_array(batch.mesh, program_name)
         return call
+
+
+def near_reach(projection: np.ndarray) -> float:
+    """The distance from the eye to the near plane's corners, from a GL perspective
+    matrix (an orthographic one: -1, so nothing is culled by :func:`_outside_split`)."""
+    m = np.asarray(projection, dtype=np.float64)
+    if abs(m[3, 2]) < 0.5:  # no perspective divide
+        return -1.0
+    near = m[2, 3] / (m[2, 2] - 1.0)
+    return float(near * np.sqrt(1.0 + 1.0 / m[0, 0] ** 2 + 1.0 / m[1, 1] ** 2))
+
+
+def _outside_split(
+    batch: Batch,
+    picked: np.ndarray,
+    centres: np.ndarray,
+    radii: np.ndarray,
+    eye: np.ndarray,
+    reach: float,
+) -> list[tuple[np.ndarray, Batch]]:
+    """``picked`` cut into members the eye (with the near plane) is outside of, drawn by
+    the batch's back-face-culling twin, and the rest, drawn double-sided as asked."""
+    if batch.outside is None or reach < 0.0:
+        return [(picked, batch)]
+    distance = np.linalg.norm(centres[picked] - eye, axis=1)
+    out = distance > radii[picked] * 1.01 + reach
+    parts = [(picked[out], batch.outside), (picked[~out], batch)]
+    return [(part, drawn_as) for part, drawn_as in parts if part.size]
+
+
+def _nearest_first(
+    picked: np.ndarray, centres: np.ndarray, radii: np.ndarray, eye: np.ndarray
+) -> tuple[np.ndarray, float]:
+    """``picked`` members sorted by the distance from the eye to their sphere's near side,
+    and the smallest such distance (where the batch starts, for ordering batches)."""
+    near = np.linalg.norm(centres[picked] - eye, axis=1) - radii[picked]
+    order = np.argsort(near, kind="stable")
+    return picked[order], float(near[order[0]])
 
 
 def _marker_types() -> Iterable[type[PassMarker]]:

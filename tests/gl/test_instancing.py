@@ -326,3 +326,113 @@ transform = {{ position = [{i * 3.0 - 6.0}, 0.0, 0.0] }}
         assert drawn.mesh_pass().stats() == {"instances": 5, "batches": 2}
     finally:
         drawn.close()
+
+
+def test_opaque_instances_draw_nearest_first_with_the_same_picture(ctx, world) -> None:
+    """Front to back: a fragment behind one already drawn fails the depth test unshaded.
+
+    The order is checked on the instance records the pass uploads (the rows it draws), in
+    a random field; the batch starting nearest comes first; the picture is the one drawn
+    in batch order.
+    """
+    rng = np.random.default_rng()
+    world.create_entity(Camera(position=(0.0, 2.0, 12.0)))
+    world.create_entity(Light(position=(0.0, 10.0, 10.0), radius=80.0))
+    for index in range(120):
+        x, y, z = rng.uniform(-6.0, 6.0), rng.uniform(-2.0, 4.0), rng.uniform(-30.0, 4.0)
+        kind = "cube" if index % 2 else "sphere"
+        world.create_entity(Transform(position=(x, y, z)), Mesh(kind), Material("lit"))
+    scene = Scene(ctx, world, passes=("lit",))
+    try:
+        sorted_picture = scene.draw()
+        lit = scene.mesh_pass()
+        view = next(iter(lit._views.values()))
+        store = world.transforms
+        eye = np.array([0.0, 2.0, 12.0])
+        starts = [base for _batch, base, _count, _depth in view.plan]
+        rows = view.buffer._rows
+        distance = np.linalg.norm(store.instance_data[rows, :3, 3] - eye, axis=1)
+        for _batch, base, count, _depth in view.plan:
+            assert np.all(np.diff(distance[base : base + count]) >= -1.0)  # radius slack
+        assert distance[starts[0]] <= distance[starts[1]] + 1.0
+        lit.front_to_back = False
+        unsorted_picture = scene.draw()
+        assert np.abs(sorted_picture - unsorted_picture).mean() < 0.01
+    finally:
+        scene.close()
+
+
+def test_still_members_merge_into_static_groups_and_a_mover_leaves_its_group(ctx, world):
+    """Static batching counted, not timed: once settled, a still scene uploads no
+    instance record and draws one call per group; a mover rebuilds its group alone and is
+    drawn instanced; the picture is the instanced one; nothing is left on release."""
+    rng = np.random.default_rng()
+    world.create_entity(Camera(position=(0.0, 3.0, 14.0)))
+    world.create_entity(Light(position=(0.0, 10.0, 10.0), radius=80.0))
+    made = []
+    for index in range(60):
+        x, y, z = rng.uniform(-8.0, 8.0), rng.uniform(-2.0, 4.0), rng.uniform(-20.0, 2.0)
+        turn = tuple(rng.uniform(0.0, 360.0, 3))
+        colour = (*rng.uniform(0.2, 1.0, 3), 1.0)
+        near = index < 30  # 50-unit cells: x < 0 and x >= 0 are never in one
+        x = -abs(x) - 0.5 if near else abs(x) + 0.5
+        transform = Transform(position=(x, y, z), rotation=turn)
+        made.append(world.create_entity(transform, Mesh("cube"), Material("lit", colour=colour)))
+    scene = Scene(ctx, world, passes=("lit",))
+    try:
+        instanced_picture = scene.draw()
+        lit = scene.mesh_pass()
+        lit.static_cell, lit.settle_frames = 50.0, 3
+        for _ in range(4):
+            scene.draw()
+        assert lit.static_groups() >= 2
+        builds = lit.group_builds
+        view = lit._views["main"]
+        uploads = view.buffer.uploads
+        grouped = scene.draw()
+        assert scene.counters.draw_calls == len(view.groups) and not view.plan
+        assert view.buffer.uploads == uploads and lit.group_builds == builds
+        assert np.abs(grouped - instanced_picture).mean() < 0.05
+        world.component(made[0], Transform).position = (-3.0, 0.0, 0.0)
+        scene.draw()
+        assert lit.group_builds == builds + 1  # its group only
+        assert sum(count for _b, _base, count, _d in view.plan) == 1  # it, instanced
+        world.delete_entity(made[-1])
+        scene.draw()
+        assert lit.group_builds == builds + 2
+        assert lit.instance_bytes() > 0
+    finally:
+        scene.close()
+
+
+def test_closed_meshes_seen_from_outside_cull_back_faces_and_from_inside_do_not(ctx, world):
+    """A double-sided cube the eye is outside of draws with back faces culled (half the
+    triangles: counted on the draw's render state), the same picture; a room made of a
+    cube, the eye inside, still shows its walls."""
+    world.create_entity(Camera(position=(0.0, 0.0, 0.0)))
+    world.create_entity(Light(position=(0.0, 3.0, 0.0), radius=80.0))
+    room = world.create_entity(
+        Transform(scale=(6.0, 4.0, 6.0)), Mesh("cube"), Material("lit", colour=(0.8, 0.8, 0.8, 1))
+    )
+    for index in range(8):
+        position = (index * 0.9 - 3.2, -1.0, -4.0)
+        world.create_entity(Transform(position=position, scale=(0.3,) * 3), Mesh("sphere"),
+                            Material("lit"))  # fmt: skip
+    scene = Scene(ctx, world, passes=("lit",))
+    try:
+        culled = scene.draw()
+        lit = scene.mesh_pass()
+        view = lit._views["main"]
+        states = {batch.mesh.kind: batch.state.cull for batch, *_ in view.plan}
+        assert states == {"cube": None, "sphere": "back"}  # inside the room: both sides
+        assert (culled.sum(axis=2) > 30).mean() > 0.9  # the walls fill the frame
+        lit.cull_closed = False
+        assert np.array_equal(scene.draw(), culled)
+        world.delete_entity(room)
+        lit.cull_closed = True
+        outside = scene.draw()
+        assert {batch.state.cull for batch, *_ in view.plan} == {"back"}
+        lit.cull_closed = False
+        assert np.array_equal(scene.draw(), outside)
+    finally:
+        scene.close()
