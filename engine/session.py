@@ -42,6 +42,7 @@ from engine.resources.finder import AssetFinder
 from engine.resources.manager import ResourceManager
 from engine.resources.usage import ResourceKeys, keys_in_use, keys_of
 from engine.scene import Scene
+from engine.scene.assets import load_named_assets
 from engine.scene.loader import SceneLoader
 from engine.systems import LAST, engine_system_classes, install_scene_systems
 from engine.world import World
@@ -290,7 +291,18 @@ class Session:
             raise TarnError("spawning from a prefab needs the scene the game plays")
         loader = self.loader or SceneLoader(schema=self.scene.schema)
         table = {"name": name, **({"prefab": prefab} if prefab is not None else {}), **tables}
-        return loader.entity(self.scene, table).build(self.scene.schema)
+        definition = loader.entity(self.scene, table)
+        if self._resources is not None:
+            # What it names loads now, inside the system that spawns it: a file that does
+            # not load is that system's error (a banner line), never a frame's.
+            alone = Scene(
+                name=self.scene.name,
+                entities=[definition],
+                path=self.scene.path,
+                schema=self.scene.schema,
+            )
+            load_named_assets(alone, self._resources)
+        return definition.build(self.scene.schema)
 
     def _despawned(self, entities: list[int], delete: Callable[[], None]) -> None:
         """Delete despawned entities; release what they used and nothing else does."""

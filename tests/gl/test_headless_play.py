@@ -242,3 +242,31 @@ def test_a_system_switches_scenes_and_a_broken_one_keeps_the_game(tmp_path: Path
         assert "Traceback" not in caplog.text
     finally:
         app.world.delete()
+
+
+BROKEN_PREFAB = SCENE.replace(
+    "[prefabs.ball]",
+    '[prefabs.bad]\nmesh = { kind = "cube" }\nmaterial = { program = "lit", '
+    'textures = { u_diffuse = "cut.png" } }\ntransform = {}\n\n[prefabs.ball]',
+)
+
+
+class SpawnBad(esper.Processor):
+    requires = ()
+
+    def process(self, ctx) -> None:
+        if ctx.frame == 1:
+            ctx.spawn("bad", name="bad-1")
+
+
+def test_a_spawned_prefab_whose_texture_does_not_load_is_the_systems_error(tmp_path, caplog):
+    (tmp_path / "cut.png").write_bytes(b"\\x89PNG\\r\\n\\x1a\\n" + b"\\0" * 20)  # truncated
+    app = scripted_app(tmp_path, "fps = 30", frames=5, scene_text=BROKEN_PREFAB)
+    app.world.add_processor(SpawnBad(), priority=25_000)
+    try:
+        assert app.run() == 0  # played every frame
+        assert app.frames == 5 and app.world.entity_named("bad-1") is None
+    finally:
+        app.world.delete()
+    errors = [r.getMessage() for r in caplog.records if r.levelname == "ERROR"]
+    assert len(errors) == 1 and "cut.png" in errors[0] and "bad-1" in errors[0], errors
