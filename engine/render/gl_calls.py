@@ -65,6 +65,25 @@ class RawGL:
         self._blit(0, 0, width, height, 0, 0, width, height, mask, GL_NEAREST)
         destination.use()
 
+    def blit_depth_region(
+        self,
+        source: moderngl.Framebuffer,
+        destination: moderngl.Framebuffer,
+        rect: tuple[int, int, int, int],
+    ) -> None:
+        """Copy the depth of one ``(x, y, width, height)`` region between same-sized targets.
+
+        A shadow cascade's static depth goes into the tile receivers read, on the GPU, so
+        only the casters that moved are drawn again. Leaves ``destination`` bound.
+        """
+        destination.use()
+        destination.scissor = None  # a blit is clipped by the scissor box: copy it all
+        self._bind(GL_READ_FRAMEBUFFER, source.glo)
+        x, y, width, height = rect
+        x1, y1 = x + width, y + height
+        self._blit(x, y, x1, y1, x, y, x1, y1, GL_DEPTH_BUFFER_BIT, GL_NEAREST)
+        destination.use()
+
     def copy_to_cube_face(
         self,
         source: moderngl.Framebuffer,

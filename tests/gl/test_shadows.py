@@ -206,6 +206,10 @@ def test_a_still_scene_draws_no_shadow_map_and_a_moved_box_redraws_its_cascades(
         moved = scene.draw()
         assert shadows.cascades_drawn >= 1 and shadows.caster_draws >= 1
         assert not np.array_equal(first, moved)  # the shadow went with it
+        scene.draw()  # the box is dynamic a while: only it is drawn, on the copied ground
+        assert shadows.static_draws == 0 and shadows.dynamic_draws >= 1
+        for _ in range(shadows.dynamic_frames):
+            scene.draw()
         scene.draw()
         assert shadows.cascades_drawn == 0
     finally:

@@ -12,18 +12,29 @@ A cascade keeps last frame's map when its light matrix is the same (the camera d
 move by a texel, nor turn, and the sun did not change), no entity was added or removed,
 the set of non-casters is the same, and no transform that moved was in or near its
 tile, before or after the move: a still scene draws no shadow map at all.
+
+Static caster caching (issue 20): a caster whose transform changed in the last
+``dynamic_frames`` frames is *dynamic*, every other one *static*. A cascade with no
+dynamic caster near it holds only static casters and is read as drawn (no copy). A
+cascade that holds dynamic casters keeps its static depth in a second atlas (made the
+first time one is needed, the one extra atlas), redrawn only when its matrix or the static
+set near it changes; each frame that tile is copied into the atlas receivers read and only
+the dynamic casters drawn on top, so one rolling marble does not redraw the terrain.
+Depth testing keeps the nearer depth of the two draws, so the map equals one full draw.
 """
 
 from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from typing import Any
 
 import moderngl
 import numpy as np
 
 from engine.components import Material, Mesh, Sun, Transform
 from engine.render.frame import Frame
+from engine.render.gl_calls import RawGL, load_raw_gl
 from engine.render.instancing import sync_transforms
 from engine.render.pass_base import Phase, RenderPass
 from engine.render.shadow_maths import (
@@ -35,6 +46,7 @@ from engine.render.shadow_maths import (
 )
 from engine.render.target import is_software_renderer
 from engine.render.terrain_lod import pixel_scale
+from engine.transform_store import TransformStore
 from engine.world import World
 
 log = logging.getLogger(__name__)
@@ -42,6 +54,7 @@ log = logging.getLogger(__name__)
 MAX_CASCADES = 4  # what include/sun.glsl's arrays hold
 KERNEL_TEXELS = 1.0  # how far the filter reads from a look-up point (half a texel, bilinear)
 SHADOW_PREFIX = "shadow:"  # view names of the cascades' frames
+DYNAMIC_FRAMES = 30  # frames a caster stays dynamic after it last moved (half a second)
 
 
 @dataclass
@@ -59,8 +72,11 @@ class SunShadowPass(RenderPass):
 
     ``cascades_drawn``, ``caster_draws`` and ``instances_drawn`` / ``instances_culled``
     count what the last frame drew (a still scene: none; instanced batches are culled
-    against each cascade's box), for tests and benchmarks; ``caching`` False redraws
-    every cascade.
+    against each cascade's box), for tests and benchmarks; ``static_draws`` /
+    ``dynamic_draws`` split ``caster_draws`` by caster set and ``copies`` counts static
+    tiles copied into the receivers' atlas. ``caching`` False redraws every cascade with
+    every caster; ``static_caching`` False keeps the older rule (a cascade a caster
+    moved in is drawn whole).
     """
 
     name = "sun_shadows"
@@ -71,19 +87,35 @@ class SunShadowPass(RenderPass):
     def __init__(self) -> None:
         super().__init__()
         self.caching = True
+        self.static_caching = True
+        self.dynamic_frames = DYNAMIC_FRAMES
         self.cascades_drawn = 0
-        self.caster_draws = 0
+        self.caster_draws = self.static_draws = self.dynamic_draws = self.copies = 0
         self.instances_drawn = self.instances_culled = 0
         self.atlas: moderngl.Texture | None = None
         self._framebuffer: moderngl.Framebuffer | None = None
+        # The static casters' depth of cascades that hold dynamic ones; made when needed.
+        self.static_atlas: moderngl.Texture | None = None
+        self._static_framebuffer: moderngl.Framebuffer | None = None
+        self._raw: RawGL | None = None
+        self._raw_loaded = False
         self._layout: tuple[int, int] = (0, 0)  # resolution, cascades of the atlas
+        # Per cascade, the key (matrix, non-casters) of static-only depth in each atlas's
+        # tile, or None: the receivers' tile also holds dynamic casters, or is stale.
         self._keys: list[bytes | None] = []
+        self._static_keys: list[bytes | None] = []
         self._structure: object = None  # esper's mesh query list: a new one, a new scene
-        self._positions = np.zeros((0, 3), dtype=np.float32)  # last frame's, per store row
+        self._matrices = np.zeros((0, 3, 4), dtype=np.float32)  # last frame's, per store row
         self._tick = -1
+        self._frame_index = 0
+        self._moved_at = np.zeros(0, dtype=np.int64)  # per store row: the frame it last moved
+        self._row_entity = np.zeros(0, dtype=np.int64)  # per store row: its caster, or -1
+        self._dynamic_rows = np.zeros(0, dtype=np.int64)
+        self._casters: frozenset[int] = frozenset()  # every mesh entity
 
     def render(self, frame: Frame) -> None:
         self.cascades_drawn = self.caster_draws = 0
+        self.static_draws = self.dynamic_draws = self.copies = 0
         self.instances_drawn = self.instances_culled = 0
         sun = frame.sun
         if sun is None and self.atlas is not None:
@@ -97,15 +129,17 @@ class SunShadowPass(RenderPass):
             float(sun.shadow_distance),
         )  # fmt: skip
         self._ensure_atlas(frame.ctx, resolution, count)
-        dirty = self._dirty_tiles(frame, cascades)
+        if not self._raw_loaded:
+            self._raw, self._raw_loaded = load_raw_gl(frame.ctx), True
+        dirty, holds = self._dirty_tiles(frame, cascades)
         exclude = _non_casters(frame.world)
         lod = (np.asarray(frame.camera_position, np.float64), self._lod_scale(frame))
+        sets = self._caster_sets(exclude)
         for index, cascade in enumerate(cascades):
             key = b"".join((cascade.matrix.tobytes(), repr(sorted(exclude)).encode()))
-            if self.caching and not dirty[index] and self._keys[index] == key:
-                continue
-            self._draw_cascade(frame, index, cascade, exclude, lod)
-            self._keys[index] = key
+            if dirty[index]:
+                self._keys[index] = self._static_keys[index] = None
+            self._update_cascade(frame, index, cascade, key, holds[index], sets, lod)
         assert self.atlas is not None
         soft = sun.shadow_filter == "soft" or (
             sun.shadow_filter == "auto" and not is_software_renderer(frame.ctx)
@@ -113,6 +147,84 @@ class SunShadowPass(RenderPass):
         frame.sun_shadows = SunShadowMaps(
             self.atlas, cascades, pack_uniforms(frame, sun, cascades, self.atlas.size), soft
         )
+
+    def _caster_sets(self, exclude: frozenset[int]) -> tuple[frozenset[int], ...]:
+        """What each kind of draw leaves out: (every caster's, the static's, the dynamic's)."""
+        dynamic = self._row_entity[self._dynamic_rows]
+        dynamic_set = frozenset(int(e) for e in dynamic[dynamic >= 0])
+        return exclude, exclude | dynamic_set, exclude | (self._casters - dynamic_set)
+
+    def _update_cascade(
+        self,
+        frame: Frame,
+        index: int,
+        cascade: Cascade,
+        key: bytes,
+        holds_dynamic: bool,
+        sets: tuple[frozenset[int], ...],
+        lod: tuple[np.ndarray, float],
+    ) -> None:
+        """Bring one cascade's tile of the receivers' atlas up to date, drawing least."""
+        every, static_only, dynamic_only = sets
+        if not self.caching or (holds_dynamic and self._raw is None):
+            # Every caster at once: asked for, or no way to copy a static tile here.
+            self._draw_cascade(frame, index, cascade, every, lod, "caster_draws")
+            self._keys[index] = self._static_keys[index] = None
+            return
+        if not holds_dynamic:
+            if self._keys[index] == key:
+                return  # static depth in place: read as it is
+            if self._static_keys[index] == key and self._raw is not None:
+                self._copy_tile(index, to_receivers=True)  # the movers left this cascade
+            else:
+                self._draw_cascade(frame, index, cascade, static_only, lod, "static_draws")
+            self._keys[index] = key
+            return
+        if self._static_keys[index] != key:
+            self._ensure_static_atlas(frame.ctx)
+            if self._keys[index] == key:
+                self._copy_tile(index, to_receivers=False)  # it was static until now
+            else:
+                self._draw_cascade(
+                    frame,
+                    index,
+                    cascade,
+                    static_only,
+                    lod,
+                    "static_draws",
+                    self._static_framebuffer,
+                )
+            self._static_keys[index] = key
+        self._copy_tile(index, to_receivers=True)
+        self._draw_cascade(
+            frame, index, cascade, dynamic_only, lod, "dynamic_draws", clear=False,
+            view_suffix=":dynamic",
+        )  # fmt: skip
+        self._keys[index] = None
+
+    def _tile_rect(self, index: int) -> tuple[int, int, int, int]:
+        resolution, count = self._layout
+        columns, _ = atlas_layout(count)
+        return ((index % columns) * resolution, (index // columns) * resolution,
+                resolution, resolution)  # fmt: skip
+
+    def _copy_tile(self, index: int, to_receivers: bool) -> None:
+        """Copy one cascade's depth between the static atlas and the receivers' one."""
+        assert self._raw is not None and self._framebuffer is not None
+        assert self._static_framebuffer is not None
+        source, destination = self._static_framebuffer, self._framebuffer
+        if not to_receivers:
+            source, destination = destination, source
+        self._raw.blit_depth_region(source, destination, self._tile_rect(index))
+        self.copies += 1
+
+    def _ensure_static_atlas(self, ctx: moderngl.Context) -> None:
+        """The static casters' atlas, the size of the receivers' (never sampled)."""
+        if self.static_atlas is not None:
+            return
+        assert self.atlas is not None
+        self.static_atlas = ctx.depth_texture(self.atlas.size)
+        self._static_framebuffer = ctx.framebuffer(depth_attachment=self.static_atlas)
 
     @staticmethod
     def _lod_scale(frame: Frame) -> float:
@@ -133,34 +245,79 @@ class SunShadowPass(RenderPass):
         self._framebuffer = ctx.framebuffer(depth_attachment=self.atlas)
         self._layout = (resolution, count)
         self._keys = [None] * count
+        self._static_keys = [None] * count
 
-    def _dirty_tiles(self, frame: Frame, cascades: list[Cascade]) -> list[bool]:
-        """Per cascade: did a caster move in or near it, or did the scene's entities change?"""
+    def _dirty_tiles(self, frame: Frame, cascades: list[Cascade]) -> tuple[list[bool], list[bool]]:
+        """Per cascade: must its static depth be drawn again, and does it hold a dynamic
+        caster? Static depth goes stale when the scene's entities change or when a caster
+        near the cascade turns dynamic or static (with the older rule: when one moves)."""
         count = len(cascades)
         world = frame.world
         rows = world.query(Transform, Mesh, Material)
         store = sync_transforms(frame)  # the mesh passes' sync of this frame, done first
-        positions = store.instance_data[:, :3, 3]
+        matrices = store.world_rows
+        positions = matrices[:, :, 3]
+        self._frame_index += 1
         if rows is not self._structure:  # an entity or component added or removed
             self._structure = rows
-            self._positions = positions.copy()
+            self._matrices = matrices.copy()
             self._tick = store.tick
-            return [True] * count
-        if store.tick == self._tick and positions.shape[0] == self._positions.shape[0]:
-            return [False] * count
-        known = min(positions.shape[0], self._positions.shape[0])
-        moved = np.flatnonzero(store.versions[:known] > self._tick)
-        grown = np.arange(known, positions.shape[0])
+            self._map_rows(rows, store)
+            self._dynamic_rows = np.zeros(0, dtype=np.int64)
+            return [True] * count, [False] * count
+        before = self._matrices[:, :, 3]
+        moved = grown = np.zeros(0, dtype=np.int64)
+        if store.tick != self._tick or matrices.shape[0] != self._matrices.shape[0]:
+            known = min(matrices.shape[0], self._matrices.shape[0])
+            stamped = np.flatnonzero(store.versions[:known] > self._tick)
+            # A stamp is any change (an instance colour too); only a new matrix moves a shadow.
+            differs = (matrices[stamped] != self._matrices[stamped]).reshape(stamped.size, -1)
+            moved = stamped[differs.any(axis=1)]
+            grown = np.arange(known, matrices.shape[0])
+            self._matrices = matrices.copy()
         self._tick = store.tick
-        before = self._positions[moved]
-        self._positions = positions.copy()
-        if moved.size == 0 and grown.size == 0:
-            return [False] * count
-        points = np.concatenate([before, positions[moved], positions[grown]]).astype(np.float64)
-        reach = np.concatenate(
-            [store.scale_bound[moved], store.scale_bound[moved], store.scale_bound[grown]]
-        ).astype(np.float64)
-        return [_touches(cascade, points, reach) for cascade in cascades]
+        if not self.static_caching:
+            changed = moved
+            dynamic = np.zeros(0, dtype=np.int64)
+        else:
+            changed, dynamic = self._classify(moved, store.capacity)
+        points = np.concatenate([before[changed], positions[changed], positions[grown]])
+        reach = store.scale_bound[np.concatenate([changed, changed, grown])]
+        dirty = [False] * count
+        if points.shape[0]:
+            dirty = [_touches(c, points.astype(np.float64), reach.astype(np.float64))
+                     for c in cascades]  # fmt: skip
+        holds = [False] * count
+        if dynamic.size:
+            spots = positions[dynamic].astype(np.float64)
+            bounds = store.scale_bound[dynamic].astype(np.float64)
+            holds = [_touches(c, spots, bounds) for c in cascades]
+        return dirty, holds
+
+    def _map_rows(self, rows: list[tuple[int, Any]], store: TransformStore) -> None:
+        """Which caster each transform row belongs to, for a new set of entities."""
+        capacity = store.capacity
+        self._row_entity = np.full(capacity, -1, dtype=np.int64)
+        self._moved_at = np.full(capacity, -(10**9), dtype=np.int64)
+        for entity, (transform, _, _) in rows:
+            row = store.row_of(transform)
+            if row is not None:
+                self._row_entity[row] = entity
+        self._casters = frozenset(int(e) for e in self._row_entity[self._row_entity >= 0])
+
+    def _classify(self, moved: np.ndarray, capacity: int) -> tuple[np.ndarray, np.ndarray]:
+        """Rows that turned dynamic or static this frame, and the dynamic casters' rows."""
+        if self._moved_at.shape[0] < capacity:  # rows added with no new entity
+            grow = capacity - self._moved_at.shape[0]
+            self._moved_at = np.concatenate([self._moved_at, np.full(grow, -(10**9))])
+            self._row_entity = np.concatenate([self._row_entity, np.full(grow, -1)])
+        moved = moved[self._row_entity[moved] >= 0]  # casters only: a camera casts nothing
+        self._moved_at[moved] = self._frame_index
+        recent = self._frame_index - self._moved_at < self.dynamic_frames
+        dynamic = np.flatnonzero(recent & (self._row_entity >= 0))
+        changed = np.setxor1d(dynamic, self._dynamic_rows, assume_unique=True)
+        self._dynamic_rows = dynamic
+        return changed.astype(np.int64), dynamic
 
     def _draw_cascade(
         self,
@@ -169,18 +326,27 @@ class SunShadowPass(RenderPass):
         cascade: Cascade,
         exclude: frozenset[int],
         lod: tuple[np.ndarray, float],
+        counter: str,
+        framebuffer: moderngl.Framebuffer | None = None,
+        clear: bool = True,
+        view_suffix: str = "",
     ) -> None:
-        assert self._framebuffer is not None
-        resolution, count = self._layout
-        columns, _ = atlas_layout(count)
-        origin = ((index % columns) * resolution, (index // columns) * resolution)
-        framebuffer = self._framebuffer
+        """Draw the casters not in ``exclude`` into cascade ``index``'s tile of
+        ``framebuffer`` (the receivers' atlas unless given), counted under ``counter``."""
+        framebuffer = framebuffer or self._framebuffer
+        assert framebuffer is not None
+        resolution = self._layout[0]
+        x, y, _, _ = self._tile_rect(index)
+        origin = (x, y)
         framebuffer.use()
         framebuffer.depth_mask = True
-        framebuffer.clear(depth=1.0, viewport=(*origin, resolution, resolution))
+        if clear:
+            framebuffer.clear(depth=1.0, viewport=(*origin, resolution, resolution))
         eye = cascade.centre - cascade.view[2, :3] * cascade.depth_range  # toward the sun
+        # Its own view name: an instanced pass keeps one plan per view, and the dynamic
+        # draw's would otherwise replace the static one's each frame.
         child = frame.child(
-            f"{SHADOW_PREFIX}sun:{index}", framebuffer, (resolution, resolution),
+            f"{SHADOW_PREFIX}sun:{index}{view_suffix}", framebuffer, (resolution, resolution),
             cascade.view.astype(np.float32), cascade.projection.astype(np.float32), eye,
             exclude=exclude,
         )  # fmt: skip
@@ -191,12 +357,21 @@ class SunShadowPass(RenderPass):
         child.sun_shadows = None
         frame.render_view(child, (Phase.OPAQUE,))
         self.cascades_drawn += 1
-        self.caster_draws += child.counters.draw_calls
+        draws = child.counters.draw_calls
+        self.caster_draws += draws
+        if counter != "caster_draws":
+            setattr(self, counter, getattr(self, counter) + draws)
         self.instances_drawn += child.counters.instances_drawn
         self.instances_culled += child.counters.instances_culled
         frame.counters.draw_calls += child.counters.draw_calls
 
     def _release_atlas(self) -> None:
+        if self._static_framebuffer is not None:
+            self._static_framebuffer.release()
+            self._static_framebuffer = None
+        if self.static_atlas is not None:
+            self.static_atlas.release()
+            self.static_atlas = None
         if self._framebuffer is not None:
             self._framebuffer.release()
             self._framebuffer = None
@@ -205,6 +380,7 @@ class SunShadowPass(RenderPass):
             self.atlas = None
         self._layout = (0, 0)
         self._keys = []
+        self._static_keys = []
 
     def release(self) -> None:
         self._release_atlas()
