@@ -304,3 +304,75 @@ def test_an_alpha_masked_material_casts_its_cut_out_shape(ctx, tmp_path):
         shadowed[cutout] = float((picture[near] < 0.5 * lit).mean())
     assert shadowed[0.0] > 0.0
     assert 0.3 < shadowed[0.5] / max(shadowed[0.0], 1e-9) < 0.8, shadowed
+
+
+def ground_and_boxes(world: World) -> None:
+    """The ground and box scene with three more still boxes, so a static set has weight."""
+    ground_and_box(world, sun_direction(50.0, 30.0))
+    for i, x in enumerate((-6.0, 6.0, 0.0)):
+        world.create_entity(
+            Name(f"still {i}"),
+            Transform(position=(x, 1.0, -6.0)),
+            Mesh("sphere"),  # not the box's batch: its draws are counted apart
+            Material("lit", colour=(0.2, 0.6, 0.9, 1.0), uniforms=AMBIENT),
+        )
+
+
+def test_a_moving_box_redraws_only_itself_on_the_copied_static_map(ctx, world):
+    """Issue 20: one mover costs its own draws in its own cascade; the ground and the still
+    casters are neither drawn again nor lost; the picture is a full redraw's; once it has
+    stopped ``dynamic_frames`` frames its cascade is read as drawn, with no copy."""
+    ground_and_boxes(world)
+    scene = Scene(ctx, world)
+    full_world = World()
+    ground_and_boxes(full_world)
+    full = Scene(ctx, full_world)
+    full.renderer.pipeline.get("sun_shadows").caching = False  # every caster, every frame
+    try:
+        shadows = scene.renderer.pipeline.get("sun_shadows")
+        for _ in range(3):
+            scene.draw()
+        assert shadows.cascades_drawn == 0 and shadows.copies == 0
+        assert shadows.static_atlas is None  # no mover yet: no second atlas
+        box = world.entity_named("box")
+        full_box = full_world.entity_named("box")
+        pictures = []
+        for step in range(1, 7):
+            position = (0.5 * step, 1.0, 0.0)
+            world.component(box, Transform).position = position
+            full_world.component(full_box, Transform).position = position
+            pictures.append((scene.draw(), full.draw()))
+            if step >= 2:  # the first move turned the box dynamic: static maps redrawn
+                assert shadows.static_draws == 0, step
+                assert 1 <= shadows.dynamic_draws <= shadows.cascades_drawn, step
+                assert shadows.instances_drawn <= shadows.cascades_drawn  # the box alone
+                assert shadows.dynamic_draws == shadows.caster_draws
+                assert shadows.copies == shadows.cascades_drawn  # one copy per cascade drawn
+        for cached, redrawn in pictures:
+            assert np.abs(cached - redrawn).max() <= 1.0
+        assert not np.array_equal(pictures[0][0], pictures[-1][0])  # the shadow moved
+        for _ in range(shadows.dynamic_frames):
+            scene.draw()  # still, but dynamic until it has kept still long enough
+        assert shadows.static_draws >= 1  # it joined the static set: its cascades redrawn
+        still, redrawn = scene.draw(), full.draw()
+        assert shadows.cascades_drawn == 0 and shadows.copies == 0  # read as drawn
+        assert np.abs(still - redrawn).max() <= 1.0
+    finally:
+        full.release()
+        full_world.delete()
+        scene.release()
+
+
+def test_the_static_atlas_is_released_with_the_pass(ctx, world):
+    ground_and_box(world, sun_direction(50.0, 30.0))
+    scene = Scene(ctx, world)
+    shadows = scene.renderer.pipeline.get("sun_shadows")
+    scene.draw()
+    box = world.entity_named("box")
+    for step in range(3):
+        world.component(box, Transform).position = (0.5 * step, 1.0, 0.0)
+        scene.draw()
+    static_atlas = shadows.static_atlas
+    assert static_atlas is not None
+    scene.release()
+    assert shadows.static_atlas is None and shadows.atlas is None
