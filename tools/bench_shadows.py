@@ -5,12 +5,16 @@ by frame so the shared machine's load falls on all alike; frames timed to ``ctx.
 
 - **demo** (the coded demo level: terrain, water with planar reflections, sky) at each
   ``--sizes``;
-- **cubes N** (a ground plane and N lit cubes, all casting, N = 1, 10, 100 by default).
+- **cubes N** (a ground plane and N lit cubes, all casting, N = 1, 10, 100 by default);
+- **demo + still cube** and **demo + one mover** at the first size: the demo with one
+  lit cube over the terrain, kept still or circling (issue 20: a mover's cascade copies
+  its static depth and draws the cube alone on top, not the terrain again).
 
 Variants: ``no sun`` (the scene's sun taken out: the picture before shadows existed),
 ``sun, no shadows`` (``shadows = false``), ``static`` (shadows, nothing moves, every map
 kept after the first frames), ``redrawn`` (every cascade drawn every frame: what a moving
-camera or a moving caster in every cascade costs).
+camera or a moving caster in every cascade costs), ``whole cascades`` (the rule before
+static caster caching: a cascade a caster moved in is redrawn whole).
 
     python tools/bench_shadows.py [--sizes 640x360,1280x720] [--cubes 1,10,100]
                                   [--frames 10] [--runs 3] [--json out.json]
@@ -30,6 +34,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+import numpy as np  # noqa: E402
+
 from engine.components import Camera, Material, Mesh, Name, Sun, Transform  # noqa: E402
 from engine.headless import create_headless_context  # noqa: E402
 from engine.render.pipeline import Pipeline  # noqa: E402
@@ -42,7 +48,8 @@ from game import demo, paths  # noqa: E402
 
 DEMO_PASSES = ["sun_shadows", "planar_reflection", "skybox", "terrain", "scene_depth", "water"]
 CUBE_PASSES = ["sun_shadows", "lit"]
-VARIANTS = ("no sun", "sun, no shadows", "static", "redrawn")
+VARIANTS = ("no sun", "sun, no shadows", "static", "redrawn", "whole cascades")
+MOVER = "demo + one mover"
 
 
 def cubes(world: World, count: int) -> None:
@@ -66,6 +73,29 @@ def cubes(world: World, count: int) -> None:
         )
 
 
+def demo_with_cube(world: World) -> None:
+    """The demo level and one lit cube in view over the terrain, named ``mover``."""
+    demo.build_demo(world)
+    world.create_entity(
+        Name("mover"),
+        Transform(position=(demo.EXTENT / 2.0, 380.0, demo.EXTENT - 400.0), scale=(20.0,) * 3),
+        Mesh("cube"),
+        Material("lit", colour=(0.8, 0.4, 0.3, 1.0)),
+    )
+
+
+def circle_mover(world: World, frame: int) -> None:
+    """Move the ``mover`` cube along a circle, a little every frame, and spin it."""
+    entity = world.entity_named("mover")
+    assert entity is not None
+    transform = world.component(entity, Transform)
+    angle = frame * 0.1
+    transform.position = (
+        demo.EXTENT / 2.0 + 80.0 * np.sin(angle), 380.0, demo.EXTENT - 400.0 + 80.0 * np.cos(angle)
+    )  # fmt: skip
+    transform.rotation = (0.0, np.degrees(angle), 0.0)
+
+
 def variant(world: World, name: str, renderer: Renderer) -> None:
     """Set ``world`` and ``renderer`` up as the variant ``name`` says."""
     for entity, sun in list(world.query_component(Sun)):
@@ -75,12 +105,19 @@ def variant(world: World, name: str, renderer: Renderer) -> None:
             sun.shadows = name != "sun, no shadows"
     shadows = renderer.pipeline.get("sun_shadows")
     shadows.caching = name != "redrawn"  # type: ignore[attr-defined]
+    shadows.static_caching = name != "whole cascades"  # type: ignore[attr-defined]
 
 
 def measure(
-    build: Callable[[World], None], passes: list[str], size: tuple[int, int], frames: int
+    build: Callable[[World], None],
+    passes: list[str],
+    size: tuple[int, int],
+    frames: int,
+    step: Callable[[World, int], None] | None = None,
 ) -> dict[str, float]:
-    """One run: every variant of the scene, alternating frame by frame; median ms each."""
+    """One run: every variant of the scene, alternating frame by frame; median ms each.
+    ``step`` changes each world before each frame (a mover), inside the timing: it is
+    the game's work, and tiny."""
     ctx = create_headless_context()
     made = []
     try:
@@ -96,6 +133,8 @@ def measure(
         for frame in range(frames + 3):  # three to warm up: compile, first maps, caches
             for name, world, _, renderer, target in made:
                 start = time.perf_counter()
+                if step is not None:
+                    step(world, frame)
                 renderer.draw(world, target.framebuffer, size, frame / 60.0)
                 ctx.finish()
                 if frame >= 3:
@@ -119,21 +158,28 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args(argv)
     sizes = [tuple(int(v) for v in s.split("x")) for s in args.sizes.split(",")]
-    scenes: list[tuple[str, Callable[[World], None], list[str], tuple[int, int]]] = []
+    Step = Callable[[World, int], None] | None
+    scenes: list[tuple[str, Callable[[World], None], list[str], tuple[int, int], Step]] = []
     for w, h in sizes:
-        scenes.append((f"demo {w}x{h}", demo.build_demo, DEMO_PASSES, (w, h)))
+        scenes.append((f"demo {w}x{h}", demo.build_demo, DEMO_PASSES, (w, h), None))
+    mover_passes = [*DEMO_PASSES, "lit"]  # lit draws (and casts) the cube
+    scenes.append(("demo + still cube", demo_with_cube, mover_passes, sizes[0], None))
+    scenes.append((MOVER, demo_with_cube, mover_passes, sizes[0], circle_mover))
     for count in (int(c) for c in args.cubes.split(",")):
         scenes.append((f"cubes {count}", lambda world, n=count: cubes(world, n), CUBE_PASSES,
-                       sizes[0]))  # fmt: skip
+                       sizes[0], None))  # fmt: skip
     results: dict[str, dict[str, float]] = {}
     print(f"{'scene':<18}" + "".join(f"{v:>17}" for v in VARIANTS) + f"{'static/off':>12}")
-    for label, build, passes, size in scenes:
-        runs = [measure(build, passes, size, args.frames) for _ in range(args.runs)]
+    for label, build, passes, size, step in scenes:
+        runs = [measure(build, passes, size, args.frames, step) for _ in range(args.runs)]
         figures = {v: statistics.median(r[v] for r in runs) for v in VARIANTS}
         results[label] = figures
         ratio = figures["static"] / figures["sun, no shadows"]
         row = "".join(f"{figures[v]:>14.1f} ms" for v in VARIANTS)
         print(f"{label:<18}{row}{ratio:>11.2f}x", flush=True)
+    moving, still = results[MOVER]["static"], results["demo + still cube"]["static"]
+    before = results[MOVER]["whole cascades"]
+    print(f"one mover / still: {moving / still:.2f}x (whole cascades: {before / still:.2f}x)")
     if args.json is not None:
         args.json.write_text(json.dumps(results, indent=2))
     return 0

@@ -347,7 +347,9 @@ def test_a_moving_box_redraws_only_itself_on_the_copied_static_map(ctx, world):
                 assert 1 <= shadows.dynamic_draws <= shadows.cascades_drawn, step
                 assert shadows.instances_drawn <= shadows.cascades_drawn  # the box alone
                 assert shadows.dynamic_draws == shadows.caster_draws
-                assert shadows.copies == shadows.cascades_drawn  # one copy per cascade drawn
+                assert shadows.copies <= shadows.cascades_drawn  # one per cascade at most,
+                tile = shadows._layout[0] ** 2  # texels of one cascade
+                assert shadows.copied_texels < 0.25 * tile * shadows.copies  # where it was
         for cached, redrawn in pictures:
             assert np.abs(cached - redrawn).max() <= 1.0
         assert not np.array_equal(pictures[0][0], pictures[-1][0])  # the shadow moved

@@ -54,6 +54,10 @@ log = logging.getLogger(__name__)
 MAX_CASCADES = 4  # what include/sun.glsl's arrays hold
 KERNEL_TEXELS = 1.0  # how far the filter reads from a look-up point (half a texel, bilinear)
 SHADOW_PREFIX = "shadow:"  # view names of the cascades' frames
+Rect = tuple[int, int, int, int]  # x, y, width, height in atlas texels
+EMPTY: Rect = (0, 0, 0, 0)
+SPHERE_MARGIN = 1.25  # on a mover's bounding sphere: skinning can reach past the bind pose
+FOOTPRINT_TEXELS = 3.0  # and texels around it: rasterisation and the filter's reach
 DYNAMIC_FRAMES = 30  # frames a caster stays dynamic after it last moved (half a second)
 
 
@@ -73,8 +77,9 @@ class SunShadowPass(RenderPass):
     ``cascades_drawn``, ``caster_draws`` and ``instances_drawn`` / ``instances_culled``
     count what the last frame drew (a still scene: none; instanced batches are culled
     against each cascade's box), for tests and benchmarks; ``static_draws`` /
-    ``dynamic_draws`` split ``caster_draws`` by caster set and ``copies`` counts static
-    tiles copied into the receivers' atlas. ``caching`` False redraws every cascade with
+    ``dynamic_draws`` split ``caster_draws`` by caster set and ``copies`` /
+    ``copied_texels`` count static depth copied into the receivers' atlas (only where
+    the last movers were drawn, as a rectangle). ``caching`` False redraws every cascade with
     every caster; ``static_caching`` False keeps the older rule (a cascade a caster
     moved in is drawn whole).
     """
@@ -91,6 +96,7 @@ class SunShadowPass(RenderPass):
         self.dynamic_frames = DYNAMIC_FRAMES
         self.cascades_drawn = 0
         self.caster_draws = self.static_draws = self.dynamic_draws = self.copies = 0
+        self.copied_texels = 0
         self.instances_drawn = self.instances_culled = 0
         self.atlas: moderngl.Texture | None = None
         self._framebuffer: moderngl.Framebuffer | None = None
@@ -104,6 +110,12 @@ class SunShadowPass(RenderPass):
         # tile, or None: the receivers' tile also holds dynamic casters, or is stale.
         self._keys: list[bytes | None] = []
         self._static_keys: list[bytes | None] = []
+        # Per cascade, where the receivers' tile may differ from the static one (the last
+        # movers' footprint); None: anywhere.
+        self._overdrawn: list[Rect | None] = []
+        self._row_mesh: dict[int, Mesh] = {}
+        self._spheres: dict[int, tuple[float, float, float, float] | None] = {}
+        self._scale_bounds = np.zeros(0, dtype=np.float64)
         self._structure: object = None  # esper's mesh query list: a new one, a new scene
         self._matrices = np.zeros((0, 3, 4), dtype=np.float32)  # last frame's, per store row
         self._tick = -1
@@ -115,7 +127,7 @@ class SunShadowPass(RenderPass):
 
     def render(self, frame: Frame) -> None:
         self.cascades_drawn = self.caster_draws = 0
-        self.static_draws = self.dynamic_draws = self.copies = 0
+        self.static_draws = self.dynamic_draws = self.copies = self.copied_texels = 0
         self.instances_drawn = self.instances_culled = 0
         sun = frame.sun
         if sun is None and self.atlas is not None:
@@ -174,33 +186,79 @@ class SunShadowPass(RenderPass):
         if not holds_dynamic:
             if self._keys[index] == key:
                 return  # static depth in place: read as it is
-            if self._static_keys[index] == key and self._raw is not None:
-                self._copy_tile(index, to_receivers=True)  # the movers left this cascade
+            if self._static_keys[index] == key:
+                self._restore(index)  # the movers left this cascade: put static depth back
             else:
                 self._draw_cascade(frame, index, cascade, static_only, lod, "static_draws")
+                self._overdrawn[index] = None
             self._keys[index] = key
             return
         if self._static_keys[index] != key:
             self._ensure_static_atlas(frame.ctx)
             if self._keys[index] == key:
                 self._copy_tile(index, to_receivers=False)  # it was static until now
+                self._overdrawn[index] = EMPTY
             else:
-                self._draw_cascade(
-                    frame,
-                    index,
-                    cascade,
-                    static_only,
-                    lod,
-                    "static_draws",
-                    self._static_framebuffer,
-                )
+                target = self._static_framebuffer
+                self._draw_cascade(frame, index, cascade, static_only, lod, "static_draws", target)
+                self._overdrawn[index] = None  # the receivers' tile is stale everywhere
             self._static_keys[index] = key
-        self._copy_tile(index, to_receivers=True)
+        self._restore(index)
         self._draw_cascade(
             frame, index, cascade, dynamic_only, lod, "dynamic_draws", clear=False,
             view_suffix=":dynamic",
         )  # fmt: skip
+        self._overdrawn[index] = self._footprint(frame, index, cascade)
         self._keys[index] = None
+
+    def _restore(self, index: int) -> None:
+        """Make the receivers' tile static-only again, copying only where movers were."""
+        rect = self._overdrawn[index]
+        if rect is None:
+            rect = self._tile_rect(index)
+        if rect[2] > 0 and rect[3] > 0:
+            self._copy_rect(rect, to_receivers=True)
+        self._overdrawn[index] = EMPTY
+
+    def _footprint(self, frame: Frame, index: int, cascade: Cascade) -> Rect | None:
+        """The texels of cascade ``index``'s tile the dynamic casters can have written:
+        their bounding spheres seen from the sun, with a margin; None where a caster's
+        bound is unknown (the whole tile is copied back then)."""
+        rows = self._dynamic_rows
+        if rows.size == 0:
+            return EMPTY
+        spheres = [self._local_sphere(frame, int(row)) for row in rows]
+        if any(sphere is None for sphere in spheres):
+            return None
+        local = np.array(spheres, dtype=np.float64)  # (n, 4): centre, radius
+        matrices = self._matrices[rows].astype(np.float64)  # this frame's, (n, 3, 4)
+        centres = np.einsum("nij,nj->ni", matrices[:, :, :3], local[:, :3]) + matrices[:, :, 3]
+        radii = local[:, 3] * self._scale_bounds[rows] * SPHERE_MARGIN
+        clip = cascade.matrix[:2, :3] @ centres.T + cascade.matrix[:2, 3:4]  # (2, n), ortho
+        resolution = self._layout[0]
+        x0, y0, _, _ = self._tile_rect(index)
+        texels = (clip * 0.5 + 0.5) * resolution
+        reach = radii * abs(cascade.matrix[0, :3]).max() * 0.5 * resolution + FOOTPRINT_TEXELS
+        low = np.floor((texels - reach).min(axis=1)).clip(0, resolution).astype(int)
+        high = np.ceil((texels + reach).max(axis=1)).clip(0, resolution).astype(int)
+        if (high <= low).any():
+            return EMPTY  # every mover is off this tile
+        return (x0 + int(low[0]), y0 + int(low[1]), int(high[0] - low[0]), int(high[1] - low[1]))
+
+    def _local_sphere(self, frame: Frame, row: int) -> tuple[float, float, float, float] | None:
+        """A caster's bounding sphere in its mesh's own space, looked up once per row."""
+        if row in self._spheres:
+            return self._spheres[row]
+        mesh = self._row_mesh.get(row)
+        sphere = None
+        if mesh is not None and mesh.kind != "heightmap":
+            try:
+                gpu = frame.resources.mesh(mesh)
+                sphere = (*(float(v) for v in gpu.centre), float(gpu.radius))
+            except Exception:  # noqa: BLE001 - an unknown bound costs a whole-tile copy only
+                log.debug("no bound for the mesh of transform row %d", row, exc_info=True)
+        self._spheres[row] = sphere  # type: ignore[assignment]
+        return sphere
 
     def _tile_rect(self, index: int) -> tuple[int, int, int, int]:
         resolution, count = self._layout
@@ -210,13 +268,18 @@ class SunShadowPass(RenderPass):
 
     def _copy_tile(self, index: int, to_receivers: bool) -> None:
         """Copy one cascade's depth between the static atlas and the receivers' one."""
+        self._copy_rect(self._tile_rect(index), to_receivers)
+
+    def _copy_rect(self, rect: Rect, to_receivers: bool) -> None:
+        """Copy a region's depth between the static atlas and the receivers' one."""
         assert self._raw is not None and self._framebuffer is not None
         assert self._static_framebuffer is not None
         source, destination = self._static_framebuffer, self._framebuffer
         if not to_receivers:
             source, destination = destination, source
-        self._raw.blit_depth_region(source, destination, self._tile_rect(index))
+        self._raw.blit_depth_region(source, destination, rect)
         self.copies += 1
+        self.copied_texels += rect[2] * rect[3]
 
     def _ensure_static_atlas(self, ctx: moderngl.Context) -> None:
         """The static casters' atlas, the size of the receivers' (never sampled)."""
@@ -246,6 +309,7 @@ class SunShadowPass(RenderPass):
         self._layout = (resolution, count)
         self._keys = [None] * count
         self._static_keys = [None] * count
+        self._overdrawn = [None] * count
 
     def _dirty_tiles(self, frame: Frame, cascades: list[Cascade]) -> tuple[list[bool], list[bool]]:
         """Per cascade: must its static depth be drawn again, and does it hold a dynamic
@@ -276,6 +340,7 @@ class SunShadowPass(RenderPass):
             grown = np.arange(known, matrices.shape[0])
             self._matrices = matrices.copy()
         self._tick = store.tick
+        self._scale_bounds = store.scale_bound
         if not self.static_caching:
             changed = moved
             dynamic = np.zeros(0, dtype=np.int64)
@@ -299,10 +364,12 @@ class SunShadowPass(RenderPass):
         capacity = store.capacity
         self._row_entity = np.full(capacity, -1, dtype=np.int64)
         self._moved_at = np.full(capacity, -(10**9), dtype=np.int64)
-        for entity, (transform, _, _) in rows:
+        self._row_mesh, self._spheres = {}, {}
+        for entity, (transform, mesh, _) in rows:
             row = store.row_of(transform)
             if row is not None:
                 self._row_entity[row] = entity
+                self._row_mesh[row] = mesh
         self._casters = frozenset(int(e) for e in self._row_entity[self._row_entity >= 0])
 
     def _classify(self, moved: np.ndarray, capacity: int) -> tuple[np.ndarray, np.ndarray]:
@@ -381,6 +448,7 @@ class SunShadowPass(RenderPass):
         self._layout = (0, 0)
         self._keys = []
         self._static_keys = []
+        self._overdrawn = []
 
     def release(self) -> None:
         self._release_atlas()
