@@ -77,7 +77,8 @@ class RawGL:
         only the casters that moved are drawn again. Leaves ``destination`` bound.
         """
         destination.use()
-        destination.scissor = None  # a blit is clipped by the scissor box: copy it all
+        # A blit is clipped by the scissor box (the last clear's tile): open it to the whole.
+        destination.scissor = (0, 0, *destination.size)
         self._bind(GL_READ_FRAMEBUFFER, source.glo)
         x, y, width, height = rect
         x1, y1 = x + width, y + height

@@ -115,7 +115,7 @@ class SunShadowPass(RenderPass):
         self._overdrawn: list[Rect | None] = []
         self._row_mesh: dict[int, Mesh] = {}
         self._spheres: dict[int, tuple[float, float, float, float] | None] = {}
-        self._scale_bounds = np.zeros(0, dtype=np.float64)
+        self._scale_bounds: np.ndarray = np.zeros(0, dtype=np.float32)  # per row, this frame
         self._structure: object = None  # esper's mesh query list: a new one, a new scene
         self._matrices = np.zeros((0, 3, 4), dtype=np.float32)  # last frame's, per store row
         self._tick = -1
@@ -254,10 +254,11 @@ class SunShadowPass(RenderPass):
         if mesh is not None and mesh.kind != "heightmap":
             try:
                 gpu = frame.resources.mesh(mesh)
-                sphere = (*(float(v) for v in gpu.centre), float(gpu.radius))
+                x, y, z = gpu.centre
+                sphere = (float(x), float(y), float(z), float(gpu.radius))
             except Exception:  # noqa: BLE001 - an unknown bound costs a whole-tile copy only
                 log.debug("no bound for the mesh of transform row %d", row, exc_info=True)
-        self._spheres[row] = sphere  # type: ignore[assignment]
+        self._spheres[row] = sphere
         return sphere
 
     def _tile_rect(self, index: int) -> tuple[int, int, int, int]:
