@@ -378,3 +378,32 @@ def test_the_static_atlas_is_released_with_the_pass(ctx, world):
     assert static_atlas is not None
     scene.release()
     assert shadows.static_atlas is None and shadows.atlas is None
+
+
+def test_a_box_jumping_about_leaves_no_stale_shadow(ctx, world):
+    """Fresh random jumps (across cascades, off the map and back): the copied-back
+    rectangle always covers where the box was drawn, so no ghost shadow stays behind."""
+    rng = np.random.default_rng()
+    ground_and_boxes(world)
+    scene = Scene(ctx, world)
+    full_world = World()
+    ground_and_boxes(full_world)
+    full = Scene(ctx, full_world)
+    full.renderer.pipeline.get("sun_shadows").caching = False
+    try:
+        box, full_box = world.entity_named("box"), full_world.entity_named("box")
+        scene.draw(), full.draw()
+        for step in range(8):
+            position = (*rng.uniform(-25.0, 25.0, 1), rng.uniform(0.5, 4.0), rng.uniform(-25, 25))
+            if step == 5:
+                position = (200.0, 1.0, 0.0)  # far outside every cascade
+            turn = (0.0, float(rng.uniform(0.0, 360.0)), 0.0)
+            for w, e in ((world, box), (full_world, full_box)):
+                w.component(e, Transform).position = tuple(float(v) for v in position)
+                w.component(e, Transform).rotation = turn
+            cached, redrawn = scene.draw(), full.draw()
+            assert np.abs(cached - redrawn).max() <= 1.0, (step, position)
+    finally:
+        full.release()
+        full_world.delete()
+        scene.release()
