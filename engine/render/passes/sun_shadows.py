@@ -178,6 +178,10 @@ class SunShadowPass(RenderPass):
     ) -> None:
         """Bring one cascade's tile of the receivers' atlas up to date, drawing least."""
         every, static_only, dynamic_only = sets
+        footprint: Rect | None = EMPTY
+        if holds_dynamic and self.caching and self._raw is not None:
+            footprint = self._footprint(frame, index, cascade)
+            holds_dynamic = footprint != EMPTY  # near the tile, but every mover is off it
         if not self.caching or (holds_dynamic and self._raw is None):
             # Every caster at once: asked for, or no way to copy a static tile here.
             self._draw_cascade(frame, index, cascade, every, lod, "caster_draws")
@@ -208,7 +212,7 @@ class SunShadowPass(RenderPass):
             frame, index, cascade, dynamic_only, lod, "dynamic_draws", clear=False,
             view_suffix=":dynamic",
         )  # fmt: skip
-        self._overdrawn[index] = self._footprint(frame, index, cascade)
+        self._overdrawn[index] = footprint
         self._keys[index] = None
 
     def _restore(self, index: int) -> None:
