@@ -407,3 +407,24 @@ def test_a_box_jumping_about_leaves_no_stale_shadow(ctx, world):
         full.release()
         full_world.delete()
         scene.release()
+
+
+def test_a_moving_map_with_a_mover_is_drawn_once_whole(ctx, world):
+    """A camera that moves every frame (a follow camera) moves every map: such a cascade
+    is drawn once with every caster (or, with no mover near, its static ones), not
+    static first and the mover again on a copy."""
+    ground_and_boxes(world)
+    scene = Scene(ctx, world)
+    try:
+        shadows = scene.renderer.pipeline.get("sun_shadows")
+        scene.draw()
+        camera = world.component(world.entity_named("camera"), Camera)
+        box = world.component(world.entity_named("box"), Transform)
+        for step in range(1, 5):
+            camera.position = (1.5 * step, HEIGHT, 0.0)
+            box.position = (0.5 * step, 1.0, 0.0)
+            scene.draw()
+            assert shadows.cascades_drawn >= 1
+            assert shadows.dynamic_draws == shadows.copies == 0  # no cascade drawn twice
+    finally:
+        scene.release()

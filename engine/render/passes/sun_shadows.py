@@ -113,6 +113,7 @@ class SunShadowPass(RenderPass):
         # Per cascade, where the receivers' tile may differ from the static one (the last
         # movers' footprint); None: anywhere.
         self._overdrawn: list[Rect | None] = []
+        self._seen_keys: list[bytes | None] = []  # each cascade's key last frame
         self._row_mesh: dict[int, Mesh] = {}
         self._spheres: dict[int, tuple[float, float, float, float] | None] = {}
         self._scale_bounds: np.ndarray = np.zeros(0, dtype=np.float32)  # per row, this frame
@@ -182,6 +183,8 @@ class SunShadowPass(RenderPass):
         if holds_dynamic and self.caching and self._raw is not None:
             footprint = self._footprint(frame, index, cascade)
             holds_dynamic = footprint != EMPTY  # near the tile, but every mover is off it
+        moved_map = key != self._seen_keys[index]  # the camera or the sun moved it
+        self._seen_keys[index] = key
         if not self.caching or (holds_dynamic and self._raw is None):
             # Every caster at once: asked for, or no way to copy a static tile here.
             self._draw_cascade(frame, index, cascade, every, lod, "caster_draws")
@@ -196,6 +199,12 @@ class SunShadowPass(RenderPass):
                 self._draw_cascade(frame, index, cascade, static_only, lod, "static_draws")
                 self._overdrawn[index] = None
             self._keys[index] = key
+            return
+        if self._static_keys[index] != key and self._keys[index] != key and moved_map:
+            # A map that moves this frame (a camera following the player) would be
+            # drawn twice, static then movers: draw it once, whole, as before caching.
+            self._draw_cascade(frame, index, cascade, every, lod, "caster_draws")
+            self._keys[index] = self._static_keys[index] = self._overdrawn[index] = None
             return
         if self._static_keys[index] != key:
             self._ensure_static_atlas(frame.ctx)
@@ -315,6 +324,7 @@ class SunShadowPass(RenderPass):
         self._keys = [None] * count
         self._static_keys = [None] * count
         self._overdrawn = [None] * count
+        self._seen_keys = [None] * count
 
     def _dirty_tiles(self, frame: Frame, cascades: list[Cascade]) -> tuple[list[bool], list[bool]]:
         """Per cascade: must its static depth be drawn again, and does it hold a dynamic
@@ -454,6 +464,7 @@ class SunShadowPass(RenderPass):
         self._keys = []
         self._static_keys = []
         self._overdrawn = []
+        self._seen_keys = []
 
     def release(self) -> None:
         self._release_atlas()
