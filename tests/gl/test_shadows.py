@@ -207,6 +207,10 @@ def test_a_still_scene_draws_no_shadow_map_and_a_moved_box_redraws_its_cascades(
         moved = scene.draw()
         assert shadows.cascades_drawn >= 1 and shadows.caster_draws >= 1
         assert not np.array_equal(first, moved)  # the shadow went with it
+        scene.draw()  # the box is dynamic a while: only it is drawn, on the copied ground
+        assert shadows.static_draws == 0 and shadows.dynamic_draws >= 1
+        for _ in range(shadows.dynamic_frames):
+            scene.draw()
         scene.draw()
         assert shadows.cascades_drawn == 0
     finally:
@@ -401,5 +405,129 @@ def test_static_groups_cast_and_receive_the_same_shadows(ctx, world):
         grouped = scene.draw()
         assert np.abs(grouped - instanced).mean() < 0.05
         assert np.abs(grouped - instanced).max() <= 8
+    finally:
+        scene.release()
+
+
+def ground_and_boxes(world: World) -> None:
+    """The ground and box scene with three more still boxes, so a static set has weight."""
+    ground_and_box(world, sun_direction(50.0, 30.0))
+    for i, x in enumerate((-6.0, 6.0, 0.0)):
+        world.create_entity(
+            Name(f"still {i}"),
+            Transform(position=(x, 1.0, -6.0)),
+            Mesh("sphere"),  # not the box's batch: its draws are counted apart
+            Material("lit", colour=(0.2, 0.6, 0.9, 1.0), uniforms=AMBIENT),
+        )
+
+
+def test_a_moving_box_redraws_only_itself_on_the_copied_static_map(ctx, world):
+    """Issue 20: one mover costs its own draws in its own cascade; the ground and the still
+    casters are neither drawn again nor lost; the picture is a full redraw's; once it has
+    stopped ``dynamic_frames`` frames its cascade is read as drawn, with no copy."""
+    ground_and_boxes(world)
+    scene = Scene(ctx, world)
+    full_world = World()
+    ground_and_boxes(full_world)
+    full = Scene(ctx, full_world)
+    full.renderer.pipeline.get("sun_shadows").caching = False  # every caster, every frame
+    try:
+        shadows = scene.renderer.pipeline.get("sun_shadows")
+        for _ in range(3):
+            scene.draw()
+        assert shadows.cascades_drawn == 0 and shadows.copies == 0
+        assert shadows.static_atlas is None  # no mover yet: no second atlas
+        box = world.entity_named("box")
+        full_box = full_world.entity_named("box")
+        pictures = []
+        for step in range(1, 7):
+            position = (0.5 * step, 1.0, 0.0)
+            world.component(box, Transform).position = position
+            full_world.component(full_box, Transform).position = position
+            pictures.append((scene.draw(), full.draw()))
+            if step >= 2:  # the first move turned the box dynamic: static maps redrawn
+                assert shadows.static_draws == 0, step
+                assert 1 <= shadows.dynamic_draws <= shadows.cascades_drawn, step
+                assert shadows.instances_drawn <= shadows.cascades_drawn  # the box alone
+                assert shadows.dynamic_draws == shadows.caster_draws
+                assert shadows.copies <= shadows.cascades_drawn  # one per cascade at most,
+                tile = shadows._layout[0] ** 2  # texels of one cascade
+                assert shadows.copied_texels < 0.25 * tile * shadows.copies  # where it was
+        for cached, redrawn in pictures:
+            assert np.abs(cached - redrawn).max() <= 1.0
+        assert not np.array_equal(pictures[0][0], pictures[-1][0])  # the shadow moved
+        for _ in range(shadows.dynamic_frames):
+            scene.draw()  # still, but dynamic until it has kept still long enough
+        assert shadows.static_draws >= 1  # it joined the static set: its cascades redrawn
+        still, redrawn = scene.draw(), full.draw()
+        assert shadows.cascades_drawn == 0 and shadows.copies == 0  # read as drawn
+        assert np.abs(still - redrawn).max() <= 1.0
+    finally:
+        full.release()
+        full_world.delete()
+        scene.release()
+
+
+def test_the_static_atlas_is_released_with_the_pass(ctx, world):
+    ground_and_box(world, sun_direction(50.0, 30.0))
+    scene = Scene(ctx, world)
+    shadows = scene.renderer.pipeline.get("sun_shadows")
+    scene.draw()
+    box = world.entity_named("box")
+    for step in range(3):
+        world.component(box, Transform).position = (0.5 * step, 1.0, 0.0)
+        scene.draw()
+    static_atlas = shadows.static_atlas
+    assert static_atlas is not None
+    scene.release()
+    assert shadows.static_atlas is None and shadows.atlas is None
+
+
+def test_a_box_jumping_about_leaves_no_stale_shadow(ctx, world):
+    """Fresh random jumps (across cascades, off the map and back): the copied-back
+    rectangle always covers where the box was drawn, so no ghost shadow stays behind."""
+    rng = np.random.default_rng()
+    ground_and_boxes(world)
+    scene = Scene(ctx, world)
+    full_world = World()
+    ground_and_boxes(full_world)
+    full = Scene(ctx, full_world)
+    full.renderer.pipeline.get("sun_shadows").caching = False
+    try:
+        box, full_box = world.entity_named("box"), full_world.entity_named("box")
+        scene.draw(), full.draw()
+        for step in range(8):
+            position = (*rng.uniform(-25.0, 25.0, 1), rng.uniform(0.5, 4.0), rng.uniform(-25, 25))
+            if step == 5:
+                position = (200.0, 1.0, 0.0)  # far outside every cascade
+            turn = (0.0, float(rng.uniform(0.0, 360.0)), 0.0)
+            for w, e in ((world, box), (full_world, full_box)):
+                w.component(e, Transform).position = tuple(float(v) for v in position)
+                w.component(e, Transform).rotation = turn
+            cached, redrawn = scene.draw(), full.draw()
+            assert np.abs(cached - redrawn).max() <= 1.0, (step, position)
+    finally:
+        full.release()
+        full_world.delete()
+        scene.release()
+
+
+def test_a_moving_map_with_a_mover_is_drawn_once_whole(ctx, world):
+    """A camera that moves every frame (a follow camera) moves every map: such a cascade
+    is drawn once with every caster (or, with no mover near, its static ones), not
+    static first and the mover again on a copy."""
+    ground_and_boxes(world)
+    scene = Scene(ctx, world)
+    try:
+        shadows = scene.renderer.pipeline.get("sun_shadows")
+        scene.draw()
+        camera = world.component(world.entity_named("camera"), Camera)
+        box = world.component(world.entity_named("box"), Transform)
+        for step in range(1, 5):
+            camera.position = (1.5 * step, HEIGHT, 0.0)
+            box.position = (0.5 * step, 1.0, 0.0)
+            scene.draw()
+            assert shadows.cascades_drawn >= 1
+            assert shadows.dynamic_draws == shadows.copies == 0  # no cascade drawn twice
     finally:
         scene.release()
