@@ -157,8 +157,8 @@ def add_size_option(parser: argparse.ArgumentParser, what: str) -> None:
         type=parse_size,
         default=(1280, 720),
         metavar="WxH",
-        help=f"{what} in pixels, 16 to 8192 a side and at most 8 Mpx, 4096x2048 "
-        "(TARN_LIMIT_MAX_RENDER_PIXELS; default: 1280x720)",
+        help=f"{what} in pixels, 16 to 8192 a side and at most 8 Mpx, such as 4096x2048 "
+        "(TARN_LIMIT_MAX_RENDER_PIXELS raises it) (default: 1280x720)",
     )
 
 

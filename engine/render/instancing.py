@@ -25,8 +25,9 @@ batch, so they interleave correctly with other passes' translucent draws.
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
+from functools import partial
 from typing import Any, ClassVar
 
 import moderngl
@@ -665,7 +666,10 @@ class InstancedMeshPass(PreparedPass):
                 if batch.phase is Phase.TRANSPARENT:
                     translucent.append(picked)
                     continue
-                for part, drawn_as in _outside_split(batch, picked, centres, radii, eye, reach):
+                split = _outside_split(
+                    batch, picked, centres, radii, eye, reach, partial(_mirrors, store, members)
+                )
+                for part, drawn_as in split:
                     if self.front_to_back:
                         part, nearest = _nearest_first(part, centres, radii, eye)
                     else:
@@ -853,6 +857,13 @@ def near_reach(projection: np.ndarray) -> float:
     return float(near * np.sqrt(1.0 + 1.0 / m[0, 0] ** 2 + 1.0 / m[1, 1] ** 2))
 
 
+def _mirrors(store: TransformStore, members: Any, picked: np.ndarray) -> np.ndarray:
+    """Whether each picked member's world matrix mirrors (its determinant is below 0)."""
+    linear = store.world_rows[members.rows[picked], :, :3].astype(np.float64)
+    a, b, c = linear[:, :, 0], linear[:, :, 1], linear[:, :, 2]
+    return np.einsum("ij,ij->i", a, np.cross(b, c)) < 0.0
+
+
 def _outside_split(
     batch: Batch,
     picked: np.ndarray,
@@ -860,13 +871,19 @@ def _outside_split(
     radii: np.ndarray,
     eye: np.ndarray,
     reach: float,
+    mirrored: Callable[[np.ndarray], np.ndarray],
 ) -> list[tuple[np.ndarray, Batch]]:
     """``picked`` cut into members the eye (with the near plane) is outside of, drawn by
-    the batch's back-face-culling twin, and the rest, drawn double-sided as asked."""
+    the batch's back-face-culling twin, and the rest, drawn double-sided as asked.
+
+    A member whose world matrix mirrors (a negative scale) turns its winding round, so
+    the twin's culling would keep its inside: it stays double-sided."""
     if batch.outside is None or reach < 0.0:
         return [(picked, batch)]
     distance = np.linalg.norm(centres[picked] - eye, axis=1)
     out = distance > radii[picked] * 1.01 + reach
+    if out.any():
+        out[out] &= ~mirrored(picked[out])
     parts = [(picked[out], batch.outside), (picked[~out], batch)]
     return [(part, drawn_as) for part, drawn_as in parts if part.size]
 

@@ -56,6 +56,8 @@ def test_models_parents_and_sway_load(tmp_path: Path):
         "uniforms": {"u_specular": 0.1},
         "cast_shadows": True,
         "receive_shadows": True,
+        "shading": "lit",
+        "environment": "",
     }
     assert boat["sway"]["roll"] == 4.0 and boat["sway"]["period"] == 5.0
     assert scene.entity("lantern").components["parent"] == {"name": "boat"}
