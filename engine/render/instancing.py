@@ -851,10 +851,11 @@ def near_reach(projection: np.ndarray) -> float:
     """The distance from the eye to the near plane's corners, from a GL perspective
     matrix (an orthographic one: -1, so nothing is culled by :func:`_outside_split`)."""
     m = np.asarray(projection, dtype=np.float64)
-    if abs(m[3, 2]) < 0.5:  # no perspective divide
-        return -1.0
+    if abs(m[3, 2]) < 0.5 or abs(m[2, 2] - 1.0) < 1e-12 or 0.0 in (m[0, 0], m[1, 1]):
+        return -1.0  # no perspective divide, or not a projection we can read a near from
     near = m[2, 3] / (m[2, 2] - 1.0)
-    return float(near * np.sqrt(1.0 + 1.0 / m[0, 0] ** 2 + 1.0 / m[1, 1] ** 2))
+    reach = float(near * np.sqrt(1.0 + 1.0 / m[0, 0] ** 2 + 1.0 / m[1, 1] ** 2))
+    return reach if np.isfinite(reach) else -1.0
 
 
 def _mirrors(store: TransformStore, members: Any, picked: np.ndarray) -> np.ndarray:

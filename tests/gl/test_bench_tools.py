@@ -37,8 +37,12 @@ def test_the_shadow_benchmark_runs_and_writes_its_table(tmp_path) -> None:
     assert main(["--sizes", "64x36", "--cubes", "1", "--frames", "1", "--runs", "1",
                  "--json", str(out)]) == 0  # fmt: skip
     results = json.loads(out.read_text())
-    assert set(results) == {"demo 64x36", "cubes 1"}
-    assert all(set(row) == set(VARIANTS) and min(row.values()) > 0 for row in results.values())
+    assert {"demo 64x36", "cubes 1"} <= set(results)
+    assert set(results) - {"demo 64x36", "cubes 1"} <= {"demo + still cube", "demo + one mover"}
+    for name in ("demo 64x36", "cubes 1"):
+        row = results[name]
+        assert set(row) == set(VARIANTS) and min(row.values()) > 0
+    assert all(min(row.values()) > 0 for row in results.values())
 
 
 def test_the_peers_benchmark_runs_tiny_with_panda3d(tmp_path) -> None:
