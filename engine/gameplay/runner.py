@@ -75,6 +75,7 @@ class SystemRunner:
         self._accumulator = 0.0
         self._said: set[str] = set()
         self.switched_off: set[type] = set()  # plugins' systems that raised, until reset
+        self._labels: dict[type, str] = {}
 
     def processors(self) -> list[esper.Processor]:
         """The world's processors, in running (priority) order."""
@@ -158,8 +159,14 @@ class SystemRunner:
                 contain(f"system {cls.__name__}", _bound(processor, ctx))
 
     def _plugin_label(self, cls: type, name: str) -> str:
-        owner = entry_owner(SYSTEM_GROUP, name, cls)
-        return f"system {name!r} ({f'plugin {owner}' if owner else f'module {cls.__module__}'})"
+        """``system 'name' (plugin P)``, looked up once a class: reading the installed
+        distributions' entry points costs milliseconds, far too much for every frame."""
+        label = self._labels.get(cls)
+        if label is None:
+            owner = entry_owner(SYSTEM_GROUP, name, cls)
+            where = f"plugin {owner}" if owner else f"module {cls.__module__}"
+            label = self._labels[cls] = f"system {name!r} ({where})"
+        return label
 
     def _guarded(self, processor: Any, ctx: FrameContext) -> Callable[[], None]:
         """A plugin's system: one that raises is switched off (one log line and a banner
