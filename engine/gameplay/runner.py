@@ -76,6 +76,7 @@ class SystemRunner:
         self._said: set[str] = set()
         self.switched_off: set[type] = set()  # plugins' systems that raised, until reset
         self._labels: dict[type, str] = {}
+        self._required: dict[type, list[type]] = {}  # a system's requires, as classes
 
     def processors(self) -> list[esper.Processor]:
         """The world's processors, in running (priority) order."""
@@ -107,7 +108,9 @@ class SystemRunner:
                 "([scene] systems): it does not run in this scene",
             )
             return False
-        classes = self._classes(cls, requires)
+        classes = self._required.get(cls)
+        if classes is None:  # resolved once a class: the schema does not change in play
+            classes = self._required[cls] = self._classes(cls, requires)
         return not requires or any(self.world.component_list(c) for c in classes)
 
     def _classes(self, cls: type, requires: Iterable[Any]) -> list[type]:
